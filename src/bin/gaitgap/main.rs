@@ -1,0 +1,73 @@
+//! The `gaitgap` command line.
+
+mod bench;
+mod layout;
+mod stand;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use gaitgap::bridge::WaitStrategy;
+use std::time::Duration;
+
+/// Physics-embodiment evaluation for vision-and-language navigation on MuJoCo.
+#[derive(Parser)]
+#[command(name = "gaitgap", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Hold the home pose with joint PD through the bridge; report base-height drift and speed.
+    Stand(stand::StandArgs),
+    /// The main job on the built-in data (for now: stand on both robots).
+    Demo(stand::DemoArgs),
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        which: bench::BenchCommand,
+    },
+    /// Print the shared-memory layout this build uses.
+    Layout(layout::LayoutArgs),
+}
+
+/// How the two processes wait for each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum WaitArg {
+    /// Busy-wait (two cores).
+    Spin,
+    /// Block in the kernel (one shared core).
+    Futex,
+    /// Spin for --spin-budget-us, then block.
+    Hybrid,
+}
+
+impl WaitArg {
+    /// The strategy, with the hybrid spin budget.
+    pub fn strategy(self, spin_budget_us: f64) -> WaitStrategy {
+        match self {
+            WaitArg::Spin => WaitStrategy::Spin,
+            WaitArg::Futex => WaitStrategy::Futex,
+            WaitArg::Hybrid => WaitStrategy::Hybrid {
+                spin_budget: Duration::from_secs_f64(spin_budget_us.max(0.0) * 1e-6),
+            },
+        }
+    }
+}
+
+fn main() {
+    if let Err(err) = gaitgap::bridge::interrupt::install() {
+        eprintln!("gaitgap: warning: cannot install the Ctrl-C handler: {err}");
+    }
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Stand(args) => stand::run(&args),
+        Command::Demo(args) => stand::demo(&args),
+        Command::Bench { which } => bench::run(&which),
+        Command::Layout(args) => layout::run(&args),
+    };
+    if let Err(err) = result {
+        eprintln!("gaitgap: error: {err:#}");
+        std::process::exit(if gaitgap::bridge::interrupt::requested() { 130 } else { 1 });
+    }
+}

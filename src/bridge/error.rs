@@ -1,0 +1,100 @@
+//! Errors of the bridge: every way the segment or the sim process can fail, with what a user can do about it.
+
+use std::path::PathBuf;
+
+/// A bridge failure.
+#[derive(Debug, thiserror::Error)]
+pub enum BridgeError {
+    /// The OS random source failed (needed for an unguessable segment name).
+    #[error("cannot draw a random segment name: {0}")]
+    Random(String),
+    /// `shm_open`/`mmap` failed.
+    #[error("cannot create shared-memory segment {name}: {source} (is /dev/shm mounted and writable?)")]
+    ShmCreate {
+        /// Segment name.
+        name: String,
+        /// OS error.
+        source: std::io::Error,
+    },
+    /// `/dev/shm` cannot hold the segment.
+    #[error(
+        "/dev/shm has no room for a {needed_bytes}-byte segment: {source}; free space there or enlarge it \
+         (e.g. docker --shm-size=64m)"
+    )]
+    ShmNoSpace {
+        /// Bytes the segment needs.
+        needed_bytes: u64,
+        /// OS error.
+        source: std::io::Error,
+    },
+    /// The launch request does not fit its region.
+    #[error("launch request is {bytes} bytes but the segment reserves {capacity}")]
+    LaunchTooLarge {
+        /// Size of the request.
+        bytes: usize,
+        /// Reserved size.
+        capacity: usize,
+    },
+    /// A copy would overrun its region.
+    #[error("{bytes} bytes do not fit a {capacity}-byte region")]
+    RegionOverflow {
+        /// Bytes requested.
+        bytes: usize,
+        /// Region size.
+        capacity: usize,
+    },
+    /// The Python interpreter of the project environment is missing.
+    #[error(
+        "Python interpreter not found at {path}; run `./gaitgap setup` to create the project environment, or set \
+         GAITGAP_PYTHON to a Python that has the gaitgap_bridge extension and mujoco installed"
+    )]
+    PythonNotFound {
+        /// Where it was looked for.
+        path: PathBuf,
+    },
+    /// Spawning the sim failed for another reason.
+    #[error("cannot start the sim process `{program}`: {source}")]
+    Spawn {
+        /// Program path.
+        program: PathBuf,
+        /// OS error.
+        source: std::io::Error,
+    },
+    /// The sim ended or reported an error before it was ready.
+    #[error("the sim process failed during start-up ({status}): {detail}")]
+    StartupFailed {
+        /// Exit status, or "still running".
+        status: String,
+        /// The sim's own error text, or its stderr tail, with a hint.
+        detail: String,
+    },
+    /// The sim process ended in the middle of a run.
+    #[error(
+        "the sim process died at control tick {tick} (sim time {sim_time_s:.3} s): {status}{detail}; results \
+         finished before this point are kept"
+    )]
+    SimDied {
+        /// Last tick that completed.
+        tick: u64,
+        /// Sim time of the last state [s].
+        sim_time_s: f64,
+        /// How it ended ("killed by signal 9 (SIGKILL)", "exit code 1", …).
+        status: String,
+        /// Error text or stderr tail, prefixed with ": " when present.
+        detail: String,
+    },
+    /// The sim stopped answering.
+    #[error("the sim process did not answer within {waited_s:.1} s while {what}; it was stopped")]
+    Timeout {
+        /// What was awaited.
+        what: String,
+        /// How long we waited [s].
+        waited_s: f64,
+    },
+    /// The handshake was unreadable or inconsistent.
+    #[error("invalid handshake from the sim: {0}")]
+    Handshake(String),
+    /// The user pressed Ctrl-C (or sent SIGTERM).
+    #[error("interrupted")]
+    Interrupted,
+}

@@ -1,0 +1,10 @@
+//! gaitgap: physics-embodiment evaluation for vision-and-language navigation on MuJoCo.
+//!
+//! A Rust policy process drives a MuJoCo simulation in a Python process through shared memory, in lockstep.
+//! See `docs/architecture.md` for the module map and the dependency rule.
+
+pub mod bridge;
+pub mod robot;
+pub mod control;
+pub mod paths;
+pub mod session;

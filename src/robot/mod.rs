@@ -1,0 +1,16 @@
+//! Robots: configuration, the compiled model's names, name-based maps, and typed per-tick state.
+
+pub mod config;
+pub mod error;
+pub mod joint_map;
+pub mod model_info;
+#[allow(clippy::module_inception)]
+pub mod robot;
+pub mod state;
+
+pub use config::{FootConfig, JointGains, RobotConfig, StandConfig};
+pub use error::RobotError;
+pub use joint_map::{ActuatedJoint, FreeJoint, JointMap};
+pub use model_info::ModelInfo;
+pub use robot::Robot;
+pub use state::{FootState, JointCommand, RobotState};

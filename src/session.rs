@@ -1,0 +1,219 @@
+//! A running robot in a scene: the sim process, the bridge and the robot's name maps, stepped one control
+//! tick at a time with typed state and commands.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use serde::Serialize;
+
+use crate::bridge::{
+    command_flags, BridgeError, Capacity, LinkOptions, SimLink, SimProgram, WaitStrategy,
+};
+use crate::paths::ProjectPaths;
+use crate::robot::{JointCommand, ModelInfo, Robot, RobotConfig, RobotError, RobotState};
+
+/// A session failure.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The bridge or sim process failed.
+    #[error(transparent)]
+    Bridge(#[from] BridgeError),
+    /// The robot configuration does not match the model.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// The scene file does not exist.
+    #[error("scene not found: {path} (give a scene name under scenes/ or a path to an MJCF file)")]
+    SceneNotFound {
+        /// Where it was looked for.
+        path: PathBuf,
+    },
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    Invalid(String),
+}
+
+/// How to start a session.
+#[derive(Clone, Debug)]
+pub struct SessionOptions {
+    /// Robot name (`h1`, `go2`).
+    pub robot: String,
+    /// Scene name or MJCF path (default `flat`).
+    pub scene: String,
+    /// Initial base position x, y [m] and heading [rad] in the world (default 0, 0, 0).
+    pub base_xy_yaw: [f64; 3],
+    /// Physics steps per control tick (default 1: control at the physics rate).
+    pub decimation: u32,
+    /// How each side waits for the other (default futex).
+    pub wait: WaitStrategy,
+    /// Pin the sim process to this CPU (benchmarks).
+    pub sim_cpu: Option<usize>,
+    /// Forward the sim's stderr (default false; its tail is always kept for error messages).
+    pub echo_sim_stderr: bool,
+}
+
+impl SessionOptions {
+    /// Defaults for `robot`.
+    pub fn new(robot: &str) -> SessionOptions {
+        SessionOptions {
+            robot: robot.to_string(),
+            scene: "flat".to_string(),
+            base_xy_yaw: [0.0; 3],
+            decimation: 1,
+            wait: WaitStrategy::Futex,
+            sim_cpu: None,
+            echo_sim_stderr: false,
+        }
+    }
+}
+
+/// The launch request the sim reads from the segment.
+#[derive(Serialize)]
+struct LaunchRequest<'a> {
+    scene: &'a str,
+    robot: &'a str,
+    base_xy_yaw: [f64; 3],
+    jacobian_bodies: Vec<String>,
+    wait: &'static str,
+    spin_budget_us: f64,
+    cpu: Option<usize>,
+}
+
+fn wait_name(wait: WaitStrategy) -> (&'static str, f64) {
+    match wait {
+        WaitStrategy::Spin => ("spin", 0.0),
+        WaitStrategy::Futex => ("futex", 0.0),
+        WaitStrategy::Hybrid { spin_budget } => ("hybrid", spin_budget.as_secs_f64() * 1e6),
+    }
+}
+
+/// A robot stepping in a scene.
+#[derive(Debug)]
+pub struct Session {
+    /// The robot bound to the loaded model.
+    pub robot: Robot,
+    link: SimLink,
+    state: RobotState,
+    decimation: u32,
+}
+
+impl Session {
+    /// Starts the sim with the robot in the scene and waits until it is ready.
+    pub fn start(paths: &ProjectPaths, options: &SessionOptions) -> Result<Session, SessionError> {
+        if options.decimation == 0 {
+            return Err(SessionError::Invalid("decimation must be at least 1".into()));
+        }
+        let config = RobotConfig::load_named(&paths.robots_dir(), &options.robot)?;
+        let scene = paths.scene(&options.scene);
+        if !scene.is_file() {
+            return Err(SessionError::SceneNotFound { path: scene });
+        }
+        let robot_path = config.mjcf_path();
+        let (wait, spin_budget_us) = wait_name(options.wait);
+        let launch = LaunchRequest {
+            scene: &scene.to_string_lossy(),
+            robot: &robot_path.to_string_lossy(),
+            base_xy_yaw: options.base_xy_yaw,
+            jacobian_bodies: Robot::jacobian_bodies(&config),
+            wait,
+            spin_budget_us,
+            cpu: options.sim_cpu,
+        };
+        let launch = serde_json::to_string(&launch).map_err(|e| SessionError::Invalid(e.to_string()))?;
+        let link = SimLink::launch(
+            &launch,
+            LinkOptions {
+                program: SimProgram {
+                    python: paths.python.clone(),
+                    package_dir: paths.sim_package_dir(),
+                    env: Vec::new(),
+                    echo_stderr: options.echo_sim_stderr,
+                },
+                wait: options.wait,
+                capacity: Capacity::default(),
+                startup_timeout: Duration::from_secs(60),
+                tick_timeout: Duration::from_secs(10),
+            },
+        )?;
+        let model = ModelInfo::from_handshake(link.handshake())?;
+        let robot = Robot::bind(config, model)?;
+        let mut state = robot.new_state();
+        robot.observe(link.state(), &mut state);
+        Ok(Session {
+            robot,
+            link,
+            state,
+            decimation: options.decimation,
+        })
+    }
+
+    /// The latest robot state.
+    pub fn state(&self) -> &RobotState {
+        &self.state
+    }
+
+    /// Control period: decimation × physics time step [s].
+    pub fn control_dt(&self) -> f64 {
+        f64::from(self.decimation) * self.robot.model.timestep
+    }
+
+    /// Sim process id.
+    pub fn sim_pid(&self) -> u32 {
+        self.link.sim_pid()
+    }
+
+    /// Wall time the sim spent in physics so far [s].
+    pub fn sim_busy_s(&self) -> f64 {
+        self.link.state().header.sim_busy_s
+    }
+
+    /// Cumulative MuJoCo warnings since load.
+    pub fn warnings(&self) -> u32 {
+        self.link.state().header.warnings
+    }
+
+    /// Path of the shared-memory segment.
+    pub fn segment_path(&self) -> PathBuf {
+        self.link.segment().path()
+    }
+
+    /// Sends `command` for one control tick and returns the state that follows.
+    pub fn step(&mut self, command: &JointCommand) -> Result<&RobotState, SessionError> {
+        let decimation = self.decimation;
+        let sim_command = self.link.command_mut();
+        sim_command.header.decimation = decimation;
+        self.robot.write_command(command, sim_command);
+        let sim_state = self.link.step()?;
+        self.robot.observe(sim_state, &mut self.state);
+        Ok(&self.state)
+    }
+
+    /// Adds a velocity to the base before the next step (a push) [m/s, world frame].
+    pub fn push(&mut self, vx: f64, vy: f64) {
+        let header = &mut self.link.command_mut().header;
+        header.flags |= command_flags::ADD_BASE_VELOCITY;
+        header.base_velocity_delta = [vx, vy, 0.0, 0.0, 0.0, 0.0];
+    }
+
+    /// Sets the friction of every geom before the next step.
+    pub fn set_friction(&mut self, friction: f64) -> Result<(), SessionError> {
+        if !(friction.is_finite() && friction > 0.0) {
+            return Err(SessionError::Invalid(format!("friction must be > 0, got {friction}")));
+        }
+        let header = &mut self.link.command_mut().header;
+        header.flags |= command_flags::SET_FRICTION;
+        header.friction = friction;
+        Ok(())
+    }
+
+    /// Places the base exactly at `[x, y, z, qw, qx, qy, qz]` with zero velocity before the next step.
+    pub fn set_base_pose(&mut self, pose: [f64; 7]) {
+        let header = &mut self.link.command_mut().header;
+        header.flags |= command_flags::SET_BASE_POSE;
+        header.base_pose = pose;
+    }
+
+    /// Stops the sim in order.
+    pub fn close(self) -> Result<(), SessionError> {
+        Ok(self.link.close()?)
+    }
+}
