@@ -4,7 +4,7 @@
 //! See `docs/architecture.md` for the module map and the dependency rule.
 
 pub mod bridge;
-pub mod robot;
 pub mod control;
 pub mod paths;
+pub mod robot;
 pub mod session;

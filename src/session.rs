@@ -100,7 +100,9 @@ impl Session {
     /// Starts the sim with the robot in the scene and waits until it is ready.
     pub fn start(paths: &ProjectPaths, options: &SessionOptions) -> Result<Session, SessionError> {
         if options.decimation == 0 {
-            return Err(SessionError::Invalid("decimation must be at least 1".into()));
+            return Err(SessionError::Invalid(
+                "decimation must be at least 1".into(),
+            ));
         }
         let config = RobotConfig::load_named(&paths.robots_dir(), &options.robot)?;
         let scene = paths.scene(&options.scene);
@@ -118,7 +120,8 @@ impl Session {
             spin_budget_us,
             cpu: options.sim_cpu,
         };
-        let launch = serde_json::to_string(&launch).map_err(|e| SessionError::Invalid(e.to_string()))?;
+        let launch =
+            serde_json::to_string(&launch).map_err(|e| SessionError::Invalid(e.to_string()))?;
         let link = SimLink::launch(
             &launch,
             LinkOptions {
@@ -197,7 +200,9 @@ impl Session {
     /// Sets the friction of every geom before the next step.
     pub fn set_friction(&mut self, friction: f64) -> Result<(), SessionError> {
         if !(friction.is_finite() && friction > 0.0) {
-            return Err(SessionError::Invalid(format!("friction must be > 0, got {friction}")));
+            return Err(SessionError::Invalid(format!(
+                "friction must be > 0, got {friction}"
+            )));
         }
         let header = &mut self.link.command_mut().header;
         header.flags |= command_flags::SET_FRICTION;

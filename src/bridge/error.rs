@@ -9,7 +9,9 @@ pub enum BridgeError {
     #[error("cannot draw a random segment name: {0}")]
     Random(String),
     /// `shm_open`/`mmap` failed.
-    #[error("cannot create shared-memory segment {name}: {source} (is /dev/shm mounted and writable?)")]
+    #[error(
+        "cannot create shared-memory segment {name}: {source} (is /dev/shm mounted and writable?)"
+    )]
     ShmCreate {
         /// Segment name.
         name: String,

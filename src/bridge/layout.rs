@@ -273,7 +273,10 @@ struct Cursor {
 
 impl Cursor {
     fn take(&mut self, size: u64) -> Region {
-        let region = Region { offset: self.next, size };
+        let region = Region {
+            offset: self.next,
+            size,
+        };
         self.next = align_up(self.next + size);
         region
     }
@@ -406,7 +409,11 @@ pub enum HeaderProblem {
     /// The creator's header struct has another size.
     HeaderSize { found: u32, expected: u32 },
     /// The stated, computed and mapped sizes disagree.
-    TotalSize { header: u64, computed: u64, mapped: u64 },
+    TotalSize {
+        header: u64,
+        computed: u64,
+        mapped: u64,
+    },
     /// A region's offset or size differs from what this build computes.
     Region {
         name: &'static str,
@@ -482,10 +489,16 @@ mod tests {
         let mut wrong = header;
         wrong.protocol_version = 99;
         let message = wrong.validate(header.total_size).unwrap_err().to_string();
-        assert!(message.contains("version 99") && message.contains(&format!("version {PROTOCOL_VERSION}")));
+        assert!(
+            message.contains("version 99")
+                && message.contains(&format!("version {PROTOCOL_VERSION}"))
+        );
         let mut wrong = header;
         wrong.magic = *b"NOTGAIT!";
-        assert!(matches!(wrong.validate(header.total_size), Err(HeaderProblem::Magic { .. })));
+        assert!(matches!(
+            wrong.validate(header.total_size),
+            Err(HeaderProblem::Magic { .. })
+        ));
         assert!(matches!(
             header.validate(header.total_size - 1),
             Err(HeaderProblem::TotalSize { .. })

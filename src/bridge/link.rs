@@ -117,7 +117,12 @@ impl SimLink {
             if interrupt::requested() {
                 return Err(BridgeError::Interrupted);
             }
-            let status = self.segment.control().lifecycle.sim_status.load(std::sync::atomic::Ordering::Acquire);
+            let status = self
+                .segment
+                .control()
+                .lifecycle
+                .sim_status
+                .load(std::sync::atomic::Ordering::Acquire);
             let exited = self.process.poll_exit();
             if status == sim_status::FAILED || exited.is_some() {
                 let exit = self
@@ -149,10 +154,17 @@ impl SimLink {
         s.sensordata.resize(header.nsensordata as usize, 0.0);
         s.xpos.resize(3 * header.nbody as usize, 0.0);
         s.xquat.resize(4 * header.nbody as usize, 0.0);
-        s.body_jacobian.resize(3 * (header.nv * header.njacobian) as usize, 0.0);
+        s.body_jacobian
+            .resize(3 * (header.nv * header.njacobian) as usize, 0.0);
         let nu = header.nu as usize;
         let c = &mut self.command;
-        for v in [&mut c.q_target, &mut c.dq_target, &mut c.kp, &mut c.kd, &mut c.tau_ff] {
+        for v in [
+            &mut c.q_target,
+            &mut c.dq_target,
+            &mut c.kp,
+            &mut c.kd,
+            &mut c.tau_ff,
+        ] {
             v.resize(nu, 0.0);
         }
         self.read_state()
@@ -161,11 +173,16 @@ impl SimLink {
     /// The sim's error text, else its stderr tail, with a hint for the usual causes.
     fn failure_detail(&mut self) -> String {
         let error = self.segment.error_text();
-        let text = if error.is_empty() { self.process.stderr_tail() } else { error };
+        let text = if error.is_empty() {
+            self.process.stderr_tail()
+        } else {
+            error
+        };
         if text.is_empty() {
             return "the sim printed nothing".into();
         }
-        let hint = if text.contains("No module named 'gaitgap_bridge'") || text.contains("No module named 'mujoco'")
+        let hint = if text.contains("No module named 'gaitgap_bridge'")
+            || text.contains("No module named 'mujoco'")
         {
             "\nhint: the project environment is incomplete; run `./gaitgap setup`"
         } else {
@@ -181,11 +198,13 @@ impl SimLink {
         self.segment.read_f64(l.qpos, &mut s.qpos)?;
         self.segment.read_f64(l.qvel, &mut s.qvel)?;
         self.segment.read_f64(l.qfrc_bias, &mut s.qfrc_bias)?;
-        self.segment.read_f64(l.actuator_force, &mut s.actuator_force)?;
+        self.segment
+            .read_f64(l.actuator_force, &mut s.actuator_force)?;
         self.segment.read_f64(l.sensordata, &mut s.sensordata)?;
         self.segment.read_f64(l.xpos, &mut s.xpos)?;
         self.segment.read_f64(l.xquat, &mut s.xquat)?;
-        self.segment.read_f64(l.body_jacobian, &mut s.body_jacobian)?;
+        self.segment
+            .read_f64(l.body_jacobian, &mut s.body_jacobian)?;
         Ok(())
     }
 
@@ -226,9 +245,12 @@ impl SimLink {
             | command_flags::RENDER);
         let start = Instant::now();
         loop {
-            if let Some(seq) =
-                signal::wait_change(&self.segment.control().state, self.state_seq, self.options.wait, SLICE)
-            {
+            if let Some(seq) = signal::wait_change(
+                &self.segment.control().state,
+                self.state_seq,
+                self.options.wait,
+                SLICE,
+            ) {
                 self.state_seq = seq;
                 break;
             }

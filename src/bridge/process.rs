@@ -76,7 +76,13 @@ impl SimProcess {
         }
         let mut command = std::process::Command::new(&program.python);
         command
-            .args(["-u", "-m", "gaitgap_sim", segment_name, &std::process::id().to_string()])
+            .args([
+                "-u",
+                "-m",
+                "gaitgap_sim",
+                segment_name,
+                &std::process::id().to_string(),
+            ])
             .env("PYTHONPATH", python_path)
             .envs(program.env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
             .stdin(Stdio::null())

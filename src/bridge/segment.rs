@@ -36,7 +36,8 @@ impl Segment {
     pub fn create(capacity: Capacity) -> Result<Segment, BridgeError> {
         let header = Header::new(capacity);
         let name = format!("/gaitgap-{}-{}", std::process::id(), random_suffix()?);
-        let c_name = CString::new(name.clone()).map_err(|_| BridgeError::Random("NUL in name".into()))?;
+        let c_name =
+            CString::new(name.clone()).map_err(|_| BridgeError::Random("NUL in name".into()))?;
         let len = header.total_size as usize;
         // SAFETY: libc calls on a valid NUL-terminated name; each result is checked before use.
         let fd = unsafe {
@@ -64,7 +65,14 @@ impl Segment {
         // SAFETY: fd is open.
         if unsafe { libc::fchmod(fd, 0o600) } != 0 {
             let source = std::io::Error::last_os_error();
-            return Err(fail(&name, fd, BridgeError::ShmCreate { name: name.clone(), source }));
+            return Err(fail(
+                &name,
+                fd,
+                BridgeError::ShmCreate {
+                    name: name.clone(),
+                    source,
+                },
+            ));
         }
         // SAFETY: fd is open; len fits off_t.
         let rc = unsafe { libc::posix_fallocate(fd, 0, len as libc::off_t) };
@@ -142,7 +150,9 @@ impl Segment {
             });
         }
         // SAFETY: in bounds (checked); the sim does not exist yet.
-        unsafe { std::ptr::copy_nonoverlapping(text.as_ptr(), self.region_ptr(region), text.len()) };
+        unsafe {
+            std::ptr::copy_nonoverlapping(text.as_ptr(), self.region_ptr(region), text.len())
+        };
         self.control()
             .lifecycle
             .launch_len
@@ -160,7 +170,11 @@ impl Segment {
 
     /// The handshake text the sim wrote (empty before it did).
     pub fn handshake_text(&self) -> String {
-        let len = self.control().lifecycle.handshake_len.load(Ordering::Acquire);
+        let len = self
+            .control()
+            .lifecycle
+            .handshake_len
+            .load(Ordering::Acquire);
         self.read_text(self.header.layout.handshake, len)
     }
 
@@ -173,7 +187,11 @@ impl Segment {
     /// Reads the state scalars. Call only after the state sequence number changed.
     pub fn read_state_header(&self) -> StateHeader {
         // SAFETY: in bounds and aligned; the sim finished writing before it published.
-        unsafe { std::ptr::read_volatile(self.region_ptr(self.header.layout.state_header) as *const StateHeader) }
+        unsafe {
+            std::ptr::read_volatile(
+                self.region_ptr(self.header.layout.state_header) as *const StateHeader
+            )
+        }
     }
 
     /// Copies `out.len()` f64 from the start of `region`.
@@ -187,7 +205,11 @@ impl Segment {
         }
         // SAFETY: in bounds (checked), aligned, not aliased by a Rust reference.
         unsafe {
-            std::ptr::copy_nonoverlapping(self.region_ptr(region) as *const f64, out.as_mut_ptr(), out.len())
+            std::ptr::copy_nonoverlapping(
+                self.region_ptr(region) as *const f64,
+                out.as_mut_ptr(),
+                out.len(),
+            )
         };
         Ok(())
     }
@@ -202,7 +224,13 @@ impl Segment {
             });
         }
         // SAFETY: in bounds (checked), aligned; the sim does not read command regions until we notify.
-        unsafe { std::ptr::copy_nonoverlapping(data.as_ptr(), self.region_ptr(region) as *mut f64, data.len()) };
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                data.as_ptr(),
+                self.region_ptr(region) as *mut f64,
+                data.len(),
+            )
+        };
         Ok(())
     }
 
@@ -215,7 +243,9 @@ impl Segment {
             });
         }
         // SAFETY: in bounds (checked).
-        unsafe { std::ptr::copy_nonoverlapping(self.region_ptr(region), out.as_mut_ptr(), out.len()) };
+        unsafe {
+            std::ptr::copy_nonoverlapping(self.region_ptr(region), out.as_mut_ptr(), out.len())
+        };
         Ok(())
     }
 
@@ -262,7 +292,10 @@ mod tests {
     fn created_with_mode_0600_and_unlinked_on_drop() {
         let segment = Segment::create(Capacity::default()).expect("create");
         let path = segment.path();
-        let mode = std::fs::metadata(&path).expect("exists").permissions().mode();
+        let mode = std::fs::metadata(&path)
+            .expect("exists")
+            .permissions()
+            .mode();
         assert_eq!(mode & 0o777, 0o600);
         assert!(segment.name().len() > 40, "name carries 128 random bits");
         drop(segment);

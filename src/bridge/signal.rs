@@ -49,7 +49,12 @@ pub fn notify(cell: &SyncCell, value: u32) {
 
 /// Waits until `cell.seq` differs from `last`, for at most `slice`. Returns the new value, or `None` when
 /// the slice ran out (the caller then checks that its peer is alive and waits again).
-pub fn wait_change(cell: &SyncCell, last: u32, strategy: WaitStrategy, slice: Duration) -> Option<u32> {
+pub fn wait_change(
+    cell: &SyncCell,
+    last: u32,
+    strategy: WaitStrategy,
+    slice: Duration,
+) -> Option<u32> {
     let current = cell.seq.load(Ordering::Acquire);
     if current != last {
         return Some(current);
@@ -130,7 +135,10 @@ mod tests {
                 spin_budget: Duration::from_micros(50),
             },
         ] {
-            assert_eq!(wait_change(&cell, 0, strategy, Duration::from_millis(5)), None);
+            assert_eq!(
+                wait_change(&cell, 0, strategy, Duration::from_millis(5)),
+                None
+            );
         }
     }
 
@@ -142,7 +150,9 @@ mod tests {
         let echo = std::thread::spawn(move || {
             let mut last = 0;
             while last < rounds {
-                if let Some(v) = wait_change(&peer.0, last, WaitStrategy::Futex, Duration::from_secs(5)) {
+                if let Some(v) =
+                    wait_change(&peer.0, last, WaitStrategy::Futex, Duration::from_secs(5))
+                {
                     last = v;
                     notify(&peer.1, v);
                 } else {

@@ -29,5 +29,11 @@ pub trait Locomotion: Send {
     /// Re-initialises from the measured state (episode start, after a reset or a teleport).
     fn reset(&mut self, state: &RobotState);
     /// Computes this tick's joint command for `command`; `dt` is the control period [s].
-    fn update(&mut self, state: &RobotState, command: VelocityCommand, dt: f64, out: &mut JointCommand);
+    fn update(
+        &mut self,
+        state: &RobotState,
+        command: VelocityCommand,
+        dt: f64,
+        out: &mut JointCommand,
+    );
 }

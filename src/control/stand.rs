@@ -14,9 +14,11 @@ impl StandController {
     /// Home angles from the model's `home` keyframe, gains from the robot's `[stand.gains]` (by joint name).
     pub fn new(robot: &Robot) -> Result<StandController, RobotError> {
         let (home_q, _) = robot.home()?;
-        let gains = robot
-            .joints
-            .gains_by_index(&robot.config.stand.gains, &robot.config.file(), "stand.gains")?;
+        let gains = robot.joints.gains_by_index(
+            &robot.config.stand.gains,
+            &robot.config.file(),
+            "stand.gains",
+        )?;
         Ok(StandController {
             home_q,
             gains,

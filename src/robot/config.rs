@@ -125,7 +125,9 @@ mod tests {
 
     #[test]
     fn unknown_robot_lists_the_known_ones() {
-        let err = RobotConfig::load_named(Path::new("/nonexistent"), "spot").unwrap_err().to_string();
+        let err = RobotConfig::load_named(Path::new("/nonexistent"), "spot")
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("spot") && err.contains("h1, go2"), "{err}");
     }
 }

@@ -52,7 +52,9 @@ pub enum RobotError {
         joint: String,
     },
     /// The model lacks a named element the robot configuration relies on.
-    #[error("the compiled model has no {kind} named `{name}` (check the robot's MJCF and robot.toml)")]
+    #[error(
+        "the compiled model has no {kind} named `{name}` (check the robot's MJCF and robot.toml)"
+    )]
     MissingInModel {
         /// "joint", "body", "sensor", "keyframe".
         kind: &'static str,

@@ -116,11 +116,14 @@ impl JointMap {
         self.joints
             .iter()
             .map(|joint| {
-                table.get(&joint.name).copied().ok_or_else(|| RobotError::MissingJoint {
-                    path: file.to_path_buf(),
-                    key: key.to_string(),
-                    joint: joint.name.clone(),
-                })
+                table
+                    .get(&joint.name)
+                    .copied()
+                    .ok_or_else(|| RobotError::MissingJoint {
+                        path: file.to_path_buf(),
+                        key: key.to_string(),
+                        joint: joint.name.clone(),
+                    })
             })
             .collect()
     }

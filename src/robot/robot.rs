@@ -101,7 +101,12 @@ impl Robot {
     /// Home joint angles (keyframe `home`) in joint-map order, and the home base height [m].
     pub fn home(&self) -> Result<(Vec<f64>, f64), RobotError> {
         let key = self.model.keyframe("home")?;
-        let q = self.joints.joints().iter().map(|j| key.qpos[j.qpos_adr]).collect();
+        let q = self
+            .joints
+            .joints()
+            .iter()
+            .map(|j| key.qpos[j.qpos_adr])
+            .collect();
         Ok((q, key.qpos[self.base.qpos_adr + 2]))
     }
 
@@ -112,7 +117,8 @@ impl Robot {
         let b = self.base;
         out.set_base_pose(&sim.qpos[b.qpos_adr..b.qpos_adr + 7]);
         out.base_vel_in_world = Vector3::from_column_slice(&sim.qvel[b.dof_adr..b.dof_adr + 3]);
-        out.base_ang_vel_in_base = Vector3::from_column_slice(&sim.qvel[b.dof_adr + 3..b.dof_adr + 6]);
+        out.base_ang_vel_in_base =
+            Vector3::from_column_slice(&sim.qvel[b.dof_adr + 3..b.dof_adr + 6]);
         for (i, joint) in self.joints.joints().iter().enumerate() {
             out.q[i] = sim.qpos[joint.qpos_adr];
             out.dq[i] = sim.qvel[joint.dof_adr];
@@ -122,7 +128,12 @@ impl Robot {
         let s = &sim.sensordata;
         let v3 = |adr: usize| Vector3::new(s[adr], s[adr + 1], s[adr + 2]);
         let q = self.sensors.imu_quat;
-        out.imu_quat = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(s[q], s[q + 1], s[q + 2], s[q + 3]));
+        out.imu_quat = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            s[q],
+            s[q + 1],
+            s[q + 2],
+            s[q + 3],
+        ));
         out.imu_gyro = v3(self.sensors.imu_gyro);
         out.imu_acc = v3(self.sensors.imu_acc);
         out.com_in_world = v3(self.sensors.com_pos);
@@ -132,7 +143,8 @@ impl Robot {
             let p = 3 * addresses.body_id;
             foot.pos_in_world = Vector3::new(sim.xpos[p], sim.xpos[p + 1], sim.xpos[p + 2]);
             foot.normal_force = s[addresses.touch_adr];
-            let jac = &sim.body_jacobian[3 * nv * addresses.jacobian_row..3 * nv * (addresses.jacobian_row + 1)];
+            let jac = &sim.body_jacobian
+                [3 * nv * addresses.jacobian_row..3 * nv * (addresses.jacobian_row + 1)];
             for (i, joint) in self.joints.joints().iter().enumerate() {
                 for row in 0..3 {
                     foot.jacobian[(row, i)] = jac[row * nv + joint.dof_adr];

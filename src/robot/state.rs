@@ -93,7 +93,8 @@ impl RobotState {
         let rotation = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
             qpos7[3], qpos7[4], qpos7[5], qpos7[6],
         ));
-        self.world_from_base = Isometry3::from_parts(Translation3::new(qpos7[0], qpos7[1], qpos7[2]), rotation);
+        self.world_from_base =
+            Isometry3::from_parts(Translation3::new(qpos7[0], qpos7[1], qpos7[2]), rotation);
     }
 }
 

@@ -1,6 +1,8 @@
 //! `gaitgap layout`: the shared-memory layout of this build (compared with the Python side by the tests).
 
-use gaitgap::bridge::layout::{Capacity, CommandHeader, Control, Header, StateHeader, PROTOCOL_VERSION};
+use gaitgap::bridge::layout::{
+    Capacity, CommandHeader, Control, Header, StateHeader, PROTOCOL_VERSION,
+};
 use serde_json::json;
 
 /// Options of `gaitgap layout`.
@@ -41,7 +43,10 @@ pub fn run(args: &LayoutArgs) -> anyhow::Result<()> {
     if args.json {
         println!("{report}");
     } else {
-        println!("protocol version {PROTOCOL_VERSION}, segment {} bytes", header.total_size);
+        println!(
+            "protocol version {PROTOCOL_VERSION}, segment {} bytes",
+            header.total_size
+        );
         for (name, r) in header.layout.fields() {
             println!("  {name:<16} offset {:>9}  size {:>9}", r.offset, r.size);
         }

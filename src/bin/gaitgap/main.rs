@@ -68,6 +68,10 @@ fn main() {
     };
     if let Err(err) = result {
         eprintln!("gaitgap: error: {err:#}");
-        std::process::exit(if gaitgap::bridge::interrupt::requested() { 130 } else { 1 });
+        std::process::exit(if gaitgap::bridge::interrupt::requested() {
+            130
+        } else {
+            1
+        });
     }
 }

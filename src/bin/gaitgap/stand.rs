@@ -79,7 +79,10 @@ pub fn stand_report(args: &StandArgs) -> anyhow::Result<StandReport> {
     options.wait = args.wait.strategy(args.spin_budget_us);
     options.decimation = args.decimation;
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        anyhow::bail!("--seconds must be a positive number of seconds, got {}", args.seconds);
+        anyhow::bail!(
+            "--seconds must be a positive number of seconds, got {}",
+            args.seconds
+        );
     }
     let mut session = Session::start(&paths, &options)
         .with_context(|| format!("starting {} in scene {}", args.robot, args.scene))?;

@@ -1,0 +1,208 @@
+//! Supervision of the sim process: crashes, Ctrl-C, bad set-ups and corrupted headers end in clear errors,
+//! with no child process and no shared-memory segment left behind.
+
+mod common;
+
+use std::os::unix::fs::PermissionsExt;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use gaitgap::bridge::layout::{Capacity, Header, PROTOCOL_VERSION};
+use gaitgap::bridge::process::{SimProcess, SimProgram};
+use gaitgap::bridge::Segment;
+
+fn start_long_stand() -> std::process::Child {
+    Command::new(common::gaitgap_bin())
+        .args(["stand", "--robot", "h1", "--seconds", "600"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn gaitgap")
+}
+
+/// Waits until the run has a sim child and a segment; returns the sim pid.
+fn wait_running(gaitgap_pid: u32) -> u32 {
+    let mut sim = None;
+    let ready = common::wait_for(Duration::from_secs(30), || {
+        sim = common::children_of(gaitgap_pid).first().copied();
+        sim.is_some() && !common::segments_of(gaitgap_pid).is_empty()
+    });
+    assert!(ready, "gaitgap did not start a sim with a segment");
+    // Let it get into the stepping loop.
+    std::thread::sleep(Duration::from_millis(1500));
+    sim.expect("sim pid")
+}
+
+fn stderr_of(child: std::process::Child) -> (std::process::ExitStatus, String) {
+    let output = child.wait_with_output().expect("wait");
+    (
+        output.status,
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn segment_has_mode_0600_while_it_exists() {
+    let mut child = start_long_stand();
+    let pid = child.id();
+    wait_running(pid);
+    let segments = common::segments_of(pid);
+    assert_eq!(segments.len(), 1);
+    let mode = std::fs::metadata(&segments[0])
+        .expect("segment")
+        .permissions()
+        .mode();
+    assert_eq!(mode & 0o777, 0o600, "{}", segments[0].display());
+    child.kill().expect("kill");
+    child.wait().expect("reap");
+}
+
+#[test]
+fn killing_the_sim_ends_the_run_within_a_second_with_a_clear_message() {
+    let child = start_long_stand();
+    let pid = child.id();
+    let sim = wait_running(pid);
+    let killed_at = Instant::now();
+    // SAFETY (test): signalling a process we started.
+    assert_eq!(unsafe { libc::kill(sim as i32, libc::SIGKILL) }, 0);
+    let mut child = child;
+    let exited = common::wait_for(Duration::from_secs(5), || {
+        child.try_wait().ok().flatten().is_some()
+    });
+    let elapsed = killed_at.elapsed();
+    assert!(exited, "gaitgap did not exit after its sim was killed");
+    assert!(elapsed < Duration::from_secs(1), "took {elapsed:?}");
+    let (status, stderr) = stderr_of(child);
+    assert!(!status.success());
+    assert!(
+        stderr.contains("sim process died") && stderr.contains("SIGKILL"),
+        "{stderr}"
+    );
+    assert!(!common::alive(sim), "sim still exists");
+    assert!(common::segments_of(pid).is_empty(), "segment left behind");
+}
+
+#[test]
+fn ctrl_c_stops_the_sim_and_removes_the_segment() {
+    let child = start_long_stand();
+    let pid = child.id();
+    let sim = wait_running(pid);
+    // SAFETY (test): signalling a process we started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGINT) }, 0);
+    let (status, stderr) = stderr_of(child);
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(
+        common::wait_for(Duration::from_secs(2), || !common::alive(sim)),
+        "sim left running"
+    );
+    assert!(common::segments_of(pid).is_empty(), "segment left behind");
+}
+
+fn run_stand(extra_env: &[(&str, &str)], args: &[&str]) -> (bool, String) {
+    let output = Command::new(common::gaitgap_bin())
+        .args(["stand", "--seconds", "0.1"])
+        .args(args)
+        .envs(extra_env.iter().copied())
+        .output()
+        .expect("run gaitgap");
+    (
+        output.status.success(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn missing_python_is_a_clear_error() {
+    let (ok, stderr) = run_stand(
+        &[("GAITGAP_PYTHON", "/nonexistent/python")],
+        &["--robot", "h1"],
+    );
+    assert!(!ok);
+    assert!(
+        stderr.contains("Python interpreter not found at /nonexistent/python"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("./gaitgap setup"), "{stderr}");
+}
+
+#[test]
+fn python_without_the_extension_is_a_clear_error() {
+    // The system interpreter has neither mujoco nor gaitgap_bridge.
+    let system_python = ["/usr/bin/python3", "/usr/local/bin/python3"]
+        .into_iter()
+        .find(|p| std::path::Path::new(p).exists())
+        .expect("a system python3");
+    let (ok, stderr) = run_stand(&[("GAITGAP_PYTHON", system_python)], &["--robot", "go2"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("during start-up") && stderr.contains("No module named"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("./gaitgap setup"), "{stderr}");
+}
+
+#[test]
+fn bad_scene_and_bad_robot_are_clear_errors() {
+    let (ok, stderr) = run_stand(&[], &["--robot", "h1", "--scene", "nowhere"]);
+    assert!(
+        !ok && stderr.contains("scene not found") && stderr.contains("nowhere"),
+        "{stderr}"
+    );
+    let (ok, stderr) = run_stand(&[], &["--robot", "spot"]);
+    assert!(
+        !ok && stderr.contains("unknown robot `spot`") && stderr.contains("h1, go2"),
+        "{stderr}"
+    );
+    let broken = std::env::temp_dir().join(format!("gaitgap-broken-{}.xml", std::process::id()));
+    std::fs::write(&broken, "<mujoco><worldbody><geom type='plane' size='1 1'").expect("write");
+    let (ok, stderr) = run_stand(
+        &[],
+        &["--robot", "h1", "--scene", broken.to_str().expect("utf8")],
+    );
+    let _ = std::fs::remove_file(&broken);
+    assert!(
+        !ok && stderr.contains("during start-up")
+            && stderr.contains(broken.to_str().expect("utf8")),
+        "{stderr}"
+    );
+}
+
+/// Starts the sim on a segment whose header was corrupted at `offset` and returns its stderr.
+fn sim_refusal(offset: usize, bytes: &[u8]) -> (Option<i32>, String) {
+    let paths = common::paths();
+    let mut segment = Segment::create(Capacity::default()).expect("segment");
+    segment.overwrite_prefix_for_test(offset, bytes);
+    let program = SimProgram {
+        python: paths.python.clone(),
+        package_dir: paths.sim_package_dir(),
+        env: Vec::new(),
+        echo_stderr: false,
+    };
+    let mut process = SimProcess::spawn(&program, segment.name()).expect("spawn");
+    let status = process
+        .wait_exit(Duration::from_secs(30))
+        .expect("sim exits");
+    (status.code(), process.stderr_tail())
+}
+
+#[test]
+fn corrupted_headers_are_refused_with_a_clear_message() {
+    let (code, stderr) = sim_refusal(0, b"BADMAGIC");
+    assert_eq!(code, Some(3));
+    assert!(stderr.contains("not a gaitgap segment"), "{stderr}");
+
+    let (code, stderr) = sim_refusal(8, &(PROTOCOL_VERSION + 6).to_le_bytes());
+    assert_eq!(code, Some(3));
+    let both = format!("version {}", PROTOCOL_VERSION + 6);
+    assert!(
+        stderr.contains(&both) && stderr.contains(&format!("version {PROTOCOL_VERSION}")),
+        "{stderr}"
+    );
+
+    // total_size field (offset 16) claims more than is mapped.
+    let header = Header::new(Capacity::default());
+    let (code, stderr) = sim_refusal(16, &(header.total_size * 2).to_le_bytes());
+    assert_eq!(code, Some(3));
+    assert!(stderr.contains("size mismatch"), "{stderr}");
+}
