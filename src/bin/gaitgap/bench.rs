@@ -1,12 +1,268 @@
-//! `gaitgap bench bridge`: lockstep ticks per second through the bridge, per wait strategy, against a pure-Python
-//! in-process loop that steps the same model with the same PD law.
+//! `gaitgap bench bridge`: lockstep ticks per second through the bridge, per wait strategy and core placement,
+//! against a pure-Python in-process loop that steps the same model with the same PD law in numpy — all in one
+//! run, interleaved round by round, reported as medians and as the median of per-round ratios.
+
+use std::process::Command;
+use std::time::Duration;
+
+use anyhow::{bail, Context};
+use gaitgap::bridge::WaitStrategy;
+use gaitgap::control::StandController;
+use gaitgap::paths::ProjectPaths;
+use gaitgap::session::{Session, SessionOptions};
+use serde::Serialize;
+
+use crate::stand::stand_ticks;
 
 #[derive(clap::Subcommand)]
 pub enum BenchCommand {
-    /// Bridge round trips against an in-process Python loop.
-    Bridge,
+    /// Bridge ticks per second (H1 standing) per wait strategy, against an in-process Python loop.
+    Bridge(BridgeArgs),
 }
 
-pub fn run(_which: &BenchCommand) -> anyhow::Result<()> {
-    anyhow::bail!("not yet")
+#[derive(clap::Args)]
+pub struct BridgeArgs {
+    /// Robot to stand.
+    #[arg(long, default_value = "h1")]
+    robot: String,
+    /// Control ticks (= physics steps) per measurement.
+    #[arg(long, default_value_t = 20_000)]
+    ticks: u64,
+    /// Rounds; each round measures every configuration once.
+    #[arg(long, default_value_t = 5)]
+    rounds: usize,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One configuration of the bridge run.
+#[derive(Clone, Copy)]
+struct Placement {
+    name: &'static str,
+    wait: WaitStrategy,
+    policy_cpu: usize,
+    sim_cpu: usize,
+}
+
+#[derive(Serialize)]
+struct Row {
+    configuration: String,
+    median_ticks_per_s: f64,
+    median_ratio_to_in_process: f64,
+    ticks_per_s_by_round: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct Report {
+    robot: String,
+    ticks_per_measurement: u64,
+    rounds: usize,
+    cpus: usize,
+    in_process_python_median_ticks_per_s: f64,
+    in_process_python_ticks_per_s_by_round: Vec<f64>,
+    rows: Vec<Row>,
+}
+
+fn pin_this_thread(cpu: Option<usize>) -> anyhow::Result<()> {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; sched_setaffinity(0, …) affects only this thread.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        match cpu {
+            Some(cpu) => libc::CPU_SET(cpu, &mut set),
+            None => (0..cpu_count()).for_each(|c| libc::CPU_SET(c, &mut set)),
+        }
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            bail!(
+                "sched_setaffinity failed: {}",
+                std::io::Error::last_os_error()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn cpu_count() -> usize {
+    std::thread::available_parallelism()
+        .map(usize::from)
+        .unwrap_or(1)
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    match sorted.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => sorted[n / 2],
+        n => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
+    }
+}
+
+/// The stand law by joint name, for the in-process loop.
+fn stand_law_json(session: &Session) -> anyhow::Result<String> {
+    let (home, _) = session.robot.home()?;
+    let gains = session.robot.joints.gains_by_index(
+        &session.robot.config.stand.gains,
+        &session.robot.config.file(),
+        "stand.gains",
+    )?;
+    let law: serde_json::Map<String, serde_json::Value> = session
+        .robot
+        .joints
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            (
+                j.name.clone(),
+                serde_json::json!({ "q": home[i], "kp": gains[i].kp, "kd": gains[i].kd }),
+            )
+        })
+        .collect();
+    Ok(serde_json::Value::Object(law).to_string())
+}
+
+fn in_process(
+    paths: &ProjectPaths,
+    session: &Session,
+    args: &BridgeArgs,
+    law: &str,
+) -> anyhow::Result<f64> {
+    let scene = paths.scene("flat");
+    let output = Command::new(&paths.python)
+        .args(["-m", "gaitgap_sim.baseline"])
+        .arg(&scene)
+        .arg(session.robot.config.mjcf_path())
+        .arg(args.ticks.to_string())
+        .arg(law)
+        .arg("0")
+        .env("PYTHONPATH", paths.sim_package_dir())
+        .output()
+        .context("running the in-process Python loop")?;
+    if !output.status.success() {
+        bail!(
+            "in-process loop failed: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout)?;
+    report["ticks_per_s"]
+        .as_f64()
+        .context("in-process loop printed no ticks_per_s")
+}
+
+fn through_bridge(
+    paths: &ProjectPaths,
+    args: &BridgeArgs,
+    placement: Placement,
+) -> anyhow::Result<f64> {
+    pin_this_thread(Some(placement.policy_cpu))?;
+    let mut options = SessionOptions::new(&args.robot);
+    options.wait = placement.wait;
+    options.sim_cpu = Some(placement.sim_cpu);
+    let result = (|| {
+        let mut session = Session::start(paths, &options)?;
+        stand_ticks(&mut session, args.ticks.min(500))?;
+        let (_, _, _, wall_s) = stand_ticks(&mut session, args.ticks)?;
+        session.close()?;
+        anyhow::Ok(args.ticks as f64 / wall_s)
+    })();
+    pin_this_thread(None)?;
+    result
+}
+
+pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
+    let BenchCommand::Bridge(args) = which;
+    let paths = ProjectPaths::discover();
+    let cpus = cpu_count();
+    let mut placements = Vec::new();
+    if cpus >= 2 {
+        placements.push(Placement {
+            name: "spin, sim and policy on separate cores",
+            wait: WaitStrategy::Spin,
+            policy_cpu: 1,
+            sim_cpu: 0,
+        });
+        placements.push(Placement {
+            name: "hybrid (spin 50 µs, then futex), separate cores",
+            wait: WaitStrategy::Hybrid {
+                spin_budget: Duration::from_micros(50),
+            },
+            policy_cpu: 1,
+            sim_cpu: 0,
+        });
+        placements.push(Placement {
+            name: "futex, separate cores",
+            wait: WaitStrategy::Futex,
+            policy_cpu: 1,
+            sim_cpu: 0,
+        });
+    }
+    placements.push(Placement {
+        name: "futex, both on one core",
+        wait: WaitStrategy::Futex,
+        policy_cpu: 0,
+        sim_cpu: 0,
+    });
+
+    // One short session to read the stand law the in-process loop must reproduce.
+    let session = Session::start(&paths, &SessionOptions::new(&args.robot))?;
+    StandController::new(&session.robot)?;
+    let law = stand_law_json(&session)?;
+
+    let mut baseline = Vec::new();
+    let mut per_config: Vec<Vec<f64>> = vec![Vec::new(); placements.len()];
+    for round in 0..args.rounds {
+        baseline.push(in_process(&paths, &session, args, &law)?);
+        for (i, placement) in placements.iter().enumerate() {
+            per_config[i].push(through_bridge(&paths, args, *placement)?);
+        }
+        if !args.json {
+            eprintln!("round {}/{} done", round + 1, args.rounds);
+        }
+    }
+    session.close()?;
+    let rows: Vec<Row> = placements
+        .iter()
+        .zip(&per_config)
+        .map(|(p, values)| {
+            let ratios: Vec<f64> = values.iter().zip(&baseline).map(|(v, b)| v / b).collect();
+            Row {
+                configuration: p.name.to_string(),
+                median_ticks_per_s: median(values),
+                median_ratio_to_in_process: median(&ratios),
+                ticks_per_s_by_round: values.clone(),
+            }
+        })
+        .collect();
+    let report = Report {
+        robot: args.robot.clone(),
+        ticks_per_measurement: args.ticks,
+        rounds: args.rounds,
+        cpus,
+        in_process_python_median_ticks_per_s: median(&baseline),
+        in_process_python_ticks_per_s_by_round: baseline,
+        rows,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    println!(
+        "{} standing, {} ticks × {} rounds, {} CPUs (median ticks/s; ratio = median of per-round ratios)",
+        report.robot, report.ticks_per_measurement, report.rounds, report.cpus
+    );
+    println!("| configuration | ticks/s | × in-process Python |");
+    println!("|---|---|---|");
+    println!(
+        "| in-process Python loop (numpy PD), one core | {:.0} | 1.00 |",
+        report.in_process_python_median_ticks_per_s
+    );
+    for row in &report.rows {
+        println!(
+            "| bridge: {} | {:.0} | {:.2} |",
+            row.configuration, row.median_ticks_per_s, row.median_ratio_to_in_process
+        );
+    }
+    Ok(())
 }
