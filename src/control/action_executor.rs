@@ -1,0 +1,430 @@
+//! Carrying out discrete VLN actions with a walking robot, three ways:
+//!
+//! - `closed-loop` (default): each action moves a goal pose (x, y, heading) by 0.25 m or 15° — from the previous
+//!   *goal*, so errors do not accumulate — and a P controller on the measured base pose drives the robot there, with
+//!   minimum speeds (walking controllers have dead-bands) and a timeout. Done within 5 cm and 2°. This is how the
+//!   LatentPilot real-robot client executes actions.
+//! - `vlnpe`: VLN-PE's open-loop timing: a constant 1.0 m/s (FORWARD) or 1.047 rad/s (TURN) command for 0.25 s, then
+//!   the next action, with nothing checking what was achieved.
+//! - `flash`: the base is set exactly to the goal pose (roll and pitch zeroed, velocities zeroed): VLN-CE's ideal motion.
+
+use serde::{Deserialize, Serialize};
+
+use super::discrete_action::{ActionSizes, DiscreteAction};
+use super::locomotion::VelocityCommand;
+use crate::robot::RobotState;
+
+/// How discrete actions are executed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExecutionMode {
+    /// Drive to the goal pose on the measured pose.
+    #[default]
+    ClosedLoop,
+    /// VLN-PE's constant command for a fixed time.
+    Vlnpe,
+    /// Teleport the base to the goal pose.
+    Flash,
+}
+
+impl ExecutionMode {
+    /// Name as used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ExecutionMode::ClosedLoop => "closed-loop",
+            ExecutionMode::Vlnpe => "vlnpe",
+            ExecutionMode::Flash => "flash",
+        }
+    }
+}
+
+/// Gains and limits of closed-loop execution.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClosedLoopConfig {
+    /// Done when the position error is below this [m] (default 0.05).
+    pub position_tolerance_m: f64,
+    /// … and the heading error below this [deg] (default 2).
+    pub yaw_tolerance_deg: f64,
+    /// Forward/lateral speed per metre of error [1/s] (default 1.5).
+    pub position_gain: f64,
+    /// Largest forward speed commanded [m/s] (default 0.5).
+    pub max_speed_m_s: f64,
+    /// Smallest forward speed commanded while outside the tolerance [m/s] (default 0.12).
+    pub min_speed_m_s: f64,
+    /// Largest lateral speed commanded [m/s] (default 0.15).
+    pub max_lateral_m_s: f64,
+    /// Yaw rate per radian of heading error [1/s] (default 2.0).
+    pub yaw_gain: f64,
+    /// Largest yaw rate commanded [rad/s] (default 0.6).
+    pub max_yaw_rate_rad_s: f64,
+    /// Smallest yaw rate commanded while outside the tolerance [rad/s] (default 0.15).
+    pub min_yaw_rate_rad_s: f64,
+    /// An action that has not converged after this long ends as timed out [s] (default 8).
+    pub timeout_s: f64,
+}
+
+impl Default for ClosedLoopConfig {
+    fn default() -> Self {
+        ClosedLoopConfig {
+            position_tolerance_m: 0.05,
+            yaw_tolerance_deg: 2.0,
+            position_gain: 1.5,
+            max_speed_m_s: 0.5,
+            min_speed_m_s: 0.12,
+            max_lateral_m_s: 0.15,
+            yaw_gain: 2.0,
+            max_yaw_rate_rad_s: 0.6,
+            min_yaw_rate_rad_s: 0.15,
+            timeout_s: 8.0,
+        }
+    }
+}
+
+/// VLN-PE's open-loop action timing.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VlnpeConfig {
+    /// FORWARD speed [m/s] (default 1.0: 0.25 m over 50 steps at 200 Hz).
+    pub forward_speed_m_s: f64,
+    /// TURN rate [rad/s] (default 1.047: 15° over 0.25 s).
+    pub yaw_rate_rad_s: f64,
+    /// How long each action's command is held [s] (default 0.25).
+    pub duration_s: f64,
+}
+
+impl Default for VlnpeConfig {
+    fn default() -> Self {
+        VlnpeConfig {
+            forward_speed_m_s: 1.0,
+            yaw_rate_rad_s: 1.047,
+            duration_s: 0.25,
+        }
+    }
+}
+
+/// Everything about executing actions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExecutorConfig {
+    /// Execution mode (default closed-loop).
+    pub mode: ExecutionMode,
+    /// Action sizes.
+    pub sizes: ActionSizes,
+    /// Closed-loop gains.
+    pub closed_loop: ClosedLoopConfig,
+    /// VLN-PE timing.
+    pub vlnpe: VlnpeConfig,
+}
+
+/// A planar pose: position [m] and heading [rad] (the goal's heading is unwrapped).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose2 {
+    /// x [m].
+    pub x: f64,
+    /// y [m].
+    pub y: f64,
+    /// Heading about world z [rad].
+    pub yaw: f64,
+}
+
+impl Pose2 {
+    /// The measured planar pose of the base.
+    pub fn of_base(state: &RobotState) -> Pose2 {
+        let p = state.base_pos();
+        Pose2 {
+            x: p.x,
+            y: p.y,
+            yaw: state.base_yaw(),
+        }
+    }
+
+    /// This pose moved by `forward` along its heading and turned by `turn`.
+    pub fn moved(self, forward: f64, turn: f64) -> Pose2 {
+        Pose2 {
+            x: self.x + forward * self.yaw.cos(),
+            y: self.y + forward * self.yaw.sin(),
+            yaw: self.yaw + turn,
+        }
+    }
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(angle: f64) -> f64 {
+    let wrapped = (angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    if wrapped <= -std::f64::consts::PI {
+        wrapped + std::f64::consts::TAU
+    } else {
+        wrapped
+    }
+}
+
+/// How an action ended.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ActionOutcome {
+    /// The action.
+    pub action: DiscreteAction,
+    /// Sim time it took [s].
+    pub duration_s: f64,
+    /// Closed loop only: it did not converge within the timeout.
+    pub timed_out: bool,
+    /// Distance from the measured base position to the goal at the end [m].
+    pub position_error_m: f64,
+    /// Heading error at the end [deg].
+    pub yaw_error_deg: f64,
+}
+
+/// What the executor wants this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ExecutorStep {
+    /// Walk with this command.
+    Drive(VelocityCommand),
+    /// Put the base exactly at this pose (flash mode); the action is then done.
+    Teleport(Pose2),
+    /// The current action finished.
+    Done(ActionOutcome),
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Active {
+    action: DiscreteAction,
+    started_at: f64,
+}
+
+/// Turns discrete actions into velocity commands (or teleports) tick by tick.
+#[derive(Clone, Debug)]
+pub struct ActionExecutor {
+    config: ExecutorConfig,
+    goal: Pose2,
+    active: Option<Active>,
+}
+
+fn with_minimum(value: f64, minimum: f64, maximum: f64) -> f64 {
+    value.signum() * value.abs().clamp(minimum, maximum)
+}
+
+impl ActionExecutor {
+    /// An executor with the goal at the origin; call [`ActionExecutor::reset`] before the first action.
+    pub fn new(config: ExecutorConfig) -> ActionExecutor {
+        ActionExecutor {
+            config,
+            goal: Pose2::default(),
+            active: None,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ExecutorConfig {
+        &self.config
+    }
+
+    /// Puts the goal at the measured pose (episode start) and drops any action in progress.
+    pub fn reset(&mut self, state: &RobotState) {
+        self.goal = Pose2::of_base(state);
+        self.active = None;
+    }
+
+    /// The current goal pose.
+    pub fn goal(&self) -> Pose2 {
+        self.goal
+    }
+
+    /// Whether an action is in progress.
+    pub fn busy(&self) -> bool {
+        self.active.is_some()
+    }
+
+    /// Starts `action`: moves the goal and returns the first step.
+    pub fn begin(&mut self, action: DiscreteAction, state: &RobotState) -> ExecutorStep {
+        let (forward, turn) = action.displacement(&self.config.sizes);
+        self.goal = self.goal.moved(forward, turn);
+        self.active = Some(Active {
+            action,
+            started_at: state.time,
+        });
+        if self.config.mode == ExecutionMode::Flash && action != DiscreteAction::Stop {
+            return ExecutorStep::Teleport(self.goal);
+        }
+        self.tick(state)
+    }
+
+    fn outcome(&self, active: Active, state: &RobotState, timed_out: bool) -> ActionOutcome {
+        let here = Pose2::of_base(state);
+        ActionOutcome {
+            action: active.action,
+            duration_s: state.time - active.started_at,
+            timed_out,
+            position_error_m: (self.goal.x - here.x).hypot(self.goal.y - here.y),
+            yaw_error_deg: wrap_angle(self.goal.yaw - here.yaw).to_degrees(),
+        }
+    }
+
+    /// The step for this control tick of the action in progress (`Done` if there is none).
+    pub fn tick(&mut self, state: &RobotState) -> ExecutorStep {
+        let Some(active) = self.active else {
+            return ExecutorStep::Done(ActionOutcome {
+                action: DiscreteAction::Stop,
+                duration_s: 0.0,
+                timed_out: false,
+                position_error_m: 0.0,
+                yaw_error_deg: 0.0,
+            });
+        };
+        let elapsed = state.time - active.started_at;
+        let finish = |this: &mut Self, timed_out: bool| {
+            this.active = None;
+            ExecutorStep::Done(this.outcome(active, state, timed_out))
+        };
+        if active.action == DiscreteAction::Stop {
+            return finish(self, false);
+        }
+        match self.config.mode {
+            ExecutionMode::Flash => finish(self, false),
+            ExecutionMode::Vlnpe => {
+                let c = &self.config.vlnpe;
+                // Half a tick of slack so a duration that is a whole number of ticks is not one tick long.
+                if elapsed >= c.duration_s - 1e-9 {
+                    return finish(self, false);
+                }
+                let command = match active.action {
+                    DiscreteAction::Forward => VelocityCommand {
+                        vx: c.forward_speed_m_s,
+                        ..VelocityCommand::ZERO
+                    },
+                    DiscreteAction::TurnLeft => VelocityCommand {
+                        wz: c.yaw_rate_rad_s,
+                        ..VelocityCommand::ZERO
+                    },
+                    DiscreteAction::TurnRight => VelocityCommand {
+                        wz: -c.yaw_rate_rad_s,
+                        ..VelocityCommand::ZERO
+                    },
+                    DiscreteAction::Stop => VelocityCommand::ZERO,
+                };
+                ExecutorStep::Drive(command)
+            }
+            ExecutionMode::ClosedLoop => {
+                let c = self.config.closed_loop;
+                let here = Pose2::of_base(state);
+                let (dx_world, dy_world) = (self.goal.x - here.x, self.goal.y - here.y);
+                let (s, co) = here.yaw.sin_cos();
+                let along = co * dx_world + s * dy_world;
+                let across = -s * dx_world + co * dy_world;
+                let yaw_error = wrap_angle(self.goal.yaw - here.yaw);
+                let position_ok = along.hypot(across) < c.position_tolerance_m;
+                let yaw_ok = yaw_error.abs() < c.yaw_tolerance_deg.to_radians();
+                if position_ok && yaw_ok {
+                    return finish(self, false);
+                }
+                if elapsed >= c.timeout_s {
+                    return finish(self, true);
+                }
+                let vx = if along.abs() > 0.5 * c.position_tolerance_m {
+                    with_minimum(c.position_gain * along, c.min_speed_m_s, c.max_speed_m_s)
+                } else {
+                    0.0
+                };
+                let vy = (c.position_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
+                let wz = if yaw_ok {
+                    c.yaw_gain * yaw_error
+                } else {
+                    with_minimum(c.yaw_gain * yaw_error, c.min_yaw_rate_rad_s, c.max_yaw_rate_rad_s)
+                };
+                ExecutorStep::Drive(VelocityCommand { vx, vy, wz })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+    fn state_at(x: f64, y: f64, yaw: f64, time: f64) -> RobotState {
+        let mut s = RobotState::zeros(0, 0);
+        s.world_from_base = Isometry3::from_parts(
+            Translation3::new(x, y, 0.3),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+        );
+        s.time = time;
+        s
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_half_open_interval() {
+        use std::f64::consts::PI;
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.1 - 2.0 * PI) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn goals_accumulate_from_the_previous_goal_not_the_measured_pose() {
+        let mut executor = ActionExecutor::new(ExecutorConfig::default());
+        executor.reset(&state_at(0.0, 0.0, 0.0, 0.0));
+        executor.begin(DiscreteAction::Forward, &state_at(0.0, 0.0, 0.0, 0.0));
+        // The robot overshoots to 0.27 m and the action ends within tolerance.
+        assert!(matches!(executor.tick(&state_at(0.27, 0.0, 0.0, 1.0)), ExecutorStep::Done(_)));
+        executor.begin(DiscreteAction::TurnLeft, &state_at(0.27, 0.0, 0.0, 1.0));
+        let goal = executor.goal();
+        assert!((goal.x - 0.25).abs() < 1e-12 && (goal.yaw - 15f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn closed_loop_drives_toward_the_goal_with_minimum_speeds() {
+        let mut executor = ActionExecutor::new(ExecutorConfig::default());
+        let start = state_at(1.0, 2.0, std::f64::consts::FRAC_PI_2, 0.0);
+        executor.reset(&start);
+        let ExecutorStep::Drive(cmd) = executor.begin(DiscreteAction::Forward, &start) else { panic!() };
+        assert!((cmd.vx - 0.375).abs() < 1e-9 && cmd.vy.abs() < 1e-9 && cmd.wz.abs() < 1e-9, "{cmd:?}");
+        // Nearly there: speed is held at the minimum.
+        let near = state_at(1.0, 2.18, std::f64::consts::FRAC_PI_2, 0.5);
+        let ExecutorStep::Drive(cmd) = executor.tick(&near) else { panic!() };
+        assert!((cmd.vx - 0.12).abs() < 1e-9, "{cmd:?}");
+        // A turn that has 1° left to go still turns at the minimum rate.
+        let mut executor = ActionExecutor::new(ExecutorConfig::default());
+        executor.reset(&start);
+        executor.begin(DiscreteAction::TurnRight, &start);
+        let almost = state_at(1.0, 2.0, std::f64::consts::FRAC_PI_2 - 12f64.to_radians(), 0.5);
+        let ExecutorStep::Drive(cmd) = executor.tick(&almost) else { panic!() };
+        assert!((cmd.wz + 0.15).abs() < 1e-9, "{cmd:?}");
+    }
+
+    #[test]
+    fn closed_loop_times_out() {
+        let config = ExecutorConfig::default();
+        let mut executor = ActionExecutor::new(config);
+        let start = state_at(0.0, 0.0, 0.0, 0.0);
+        executor.reset(&start);
+        executor.begin(DiscreteAction::Forward, &start);
+        let ExecutorStep::Done(outcome) = executor.tick(&state_at(0.0, 0.0, 0.0, 8.0)) else { panic!() };
+        assert!(outcome.timed_out && (outcome.position_error_m - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn vlnpe_holds_a_constant_command_for_a_quarter_second() {
+        let mut executor = ActionExecutor::new(ExecutorConfig {
+            mode: ExecutionMode::Vlnpe,
+            ..ExecutorConfig::default()
+        });
+        let start = state_at(0.0, 0.0, 0.0, 0.0);
+        executor.reset(&start);
+        let ExecutorStep::Drive(cmd) = executor.begin(DiscreteAction::TurnLeft, &start) else { panic!() };
+        assert_eq!(cmd.wz, 1.047);
+        assert!(matches!(executor.tick(&state_at(0.0, 0.0, 0.0, 0.248)), ExecutorStep::Drive(_)));
+        assert!(matches!(executor.tick(&state_at(0.0, 0.0, 0.0, 0.25)), ExecutorStep::Done(_)));
+    }
+
+    #[test]
+    fn flash_teleports_to_the_moved_goal() {
+        let mut executor = ActionExecutor::new(ExecutorConfig {
+            mode: ExecutionMode::Flash,
+            ..ExecutorConfig::default()
+        });
+        let start = state_at(0.0, 0.0, 0.0, 0.0);
+        executor.reset(&start);
+        let ExecutorStep::Teleport(pose) = executor.begin(DiscreteAction::Forward, &start) else { panic!() };
+        assert!((pose.x - 0.25).abs() < 1e-12 && pose.y.abs() < 1e-12);
+    }
+}
