@@ -8,3 +8,5 @@ pub mod control;
 pub mod paths;
 pub mod robot;
 pub mod session;
+pub mod metrics;
+pub mod safety;

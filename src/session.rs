@@ -217,6 +217,19 @@ impl Session {
         header.base_pose = pose;
     }
 
+    /// Resets the joints to the `home` keyframe and puts the base exactly at `[x, y, z, qw, qx, qy, qz]` with zero
+    /// velocity, without stepping physics (flash embodiment). Returns the state at the new pose.
+    pub fn teleport(&mut self, pose: [f64; 7], command: &JointCommand) -> Result<&RobotState, SessionError> {
+        let sim_command = self.link.command_mut();
+        sim_command.header.flags |= command_flags::RESET_HOME | command_flags::SET_BASE_POSE;
+        sim_command.header.base_pose = pose;
+        sim_command.header.decimation = 0;
+        self.robot.write_command(command, sim_command);
+        let sim_state = self.link.step()?;
+        self.robot.observe(sim_state, &mut self.state);
+        Ok(&self.state)
+    }
+
     /// Stops the sim in order.
     pub fn close(self) -> Result<(), SessionError> {
         Ok(self.link.close()?)

@@ -219,9 +219,11 @@ class Sim:
     def _apply_requests(self, flags: int, base_pose, base_velocity_delta, friction: float) -> None:
         m, d = self.model, self.data
         if flags & bridge.RESET_HOME:
-            ctrl = d.ctrl.copy()
+            # Sim time keeps running across resets: it is the episode clock.
+            ctrl, now = d.ctrl.copy(), d.time
             self.reset_home()
             d.ctrl[:] = ctrl
+            d.time = now
         if flags & bridge.SET_FRICTION:
             if not (friction > 0.0 and math.isfinite(friction)):
                 raise LaunchError(f"friction must be a positive finite number, got {friction}")

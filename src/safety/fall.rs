@@ -26,8 +26,8 @@
 use nalgebra::{Rotation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-use super::SafetyError;
 use super::termination::{FallEvent, FallRule};
+use super::SafetyError;
 use crate::robot::RobotState;
 
 /// VLN-PE's H1 fall height threshold (`fall_height_threshold`) [m].
@@ -37,7 +37,8 @@ pub const VLN_PE_H1_ANKLE_TO_SOLE_M: f64 = 0.0758;
 /// H1's standing pelvis height above the sole in its home pose [m] (see the module docs).
 pub const H1_STANDING_BASE_ABOVE_SOLE_M: f64 = 0.98;
 /// The fraction of the standing base height at which VLN-PE's H1 rule fires: 0.5 / 0.98 ≈ 0.510.
-pub const VLN_PE_FALL_HEIGHT_FRACTION: f64 = VLN_PE_H1_MIN_BASE_HEIGHT_M / H1_STANDING_BASE_ABOVE_SOLE_M;
+pub const VLN_PE_FALL_HEIGHT_FRACTION: f64 =
+    VLN_PE_H1_MIN_BASE_HEIGHT_M / H1_STANDING_BASE_ABOVE_SOLE_M;
 /// Go2's standing base height above its foot-sphere centres [m].
 pub const GO2_STANDING_BASE_ABOVE_FOOT_CENTRE_M: f64 = 0.30;
 /// Go2's foot-sphere radius, the distance from a foot body origin down to the sole [m].
@@ -111,7 +112,10 @@ impl FallConfig {
     pub fn validate(&self) -> Result<(), SafetyError> {
         positive("fall.max_pitch_deg", self.max_pitch_deg)?;
         positive("fall.max_roll_deg", self.max_roll_deg)?;
-        finite("fall.min_base_height_above_foot_m", self.min_base_height_above_foot_m)?;
+        finite(
+            "fall.min_base_height_above_foot_m",
+            self.min_base_height_above_foot_m,
+        )?;
         finite("fall.foot_to_sole_offset_m", self.foot_to_sole_offset_m)?;
         Ok(())
     }
@@ -289,7 +293,12 @@ mod tests {
         let c = FallConfig::default();
         assert_eq!(c, FallConfig::h1());
         assert_eq!(
-            (c.max_pitch_deg, c.max_roll_deg, c.min_base_height_above_foot_m, c.foot_to_sole_offset_m),
+            (
+                c.max_pitch_deg,
+                c.max_roll_deg,
+                c.min_base_height_above_foot_m,
+                c.foot_to_sole_offset_m
+            ),
             (35.0, 15.0, 0.5, 0.0758)
         );
     }
@@ -307,7 +316,11 @@ mod tests {
     #[test]
     fn yaw_alone_is_never_a_fall() {
         for yaw in [-180.0, -120.0, 90.0, 179.9] {
-            assert_eq!(h1().check(&state(0.98, (0.0, 0.0, yaw), &[ANKLE, ANKLE])), None, "yaw {yaw}");
+            assert_eq!(
+                h1().check(&state(0.98, (0.0, 0.0, yaw), &[ANKLE, ANKLE])),
+                None,
+                "yaw {yaw}"
+            );
         }
     }
 
@@ -315,10 +328,15 @@ mod tests {
     fn pitch_rule_alone() {
         // 34° forward or back: no fall; 36°: fall on the pitch rule, roll and height fine.
         for pitch in [34.0, -34.0] {
-            assert_eq!(h1().check(&state(0.98, (0.0, pitch, 30.0), &[ANKLE, ANKLE])), None);
+            assert_eq!(
+                h1().check(&state(0.98, (0.0, pitch, 30.0), &[ANKLE, ANKLE])),
+                None
+            );
         }
         for pitch in [36.0, -36.0] {
-            let e = h1().check(&state(0.98, (0.0, pitch, 30.0), &[ANKLE, ANKLE])).unwrap();
+            let e = h1()
+                .check(&state(0.98, (0.0, pitch, 30.0), &[ANKLE, ANKLE]))
+                .unwrap();
             assert_eq!(e.rule, FallRule::Pitch);
             assert_relative_eq!(e.pitch_deg, pitch, epsilon = 1e-9);
             assert_relative_eq!(e.roll_deg, 0.0, epsilon = 1e-9);
@@ -329,10 +347,15 @@ mod tests {
     #[test]
     fn roll_rule_alone() {
         for roll in [14.0, -14.0] {
-            assert_eq!(h1().check(&state(0.98, (roll, 0.0, -60.0), &[ANKLE, ANKLE])), None);
+            assert_eq!(
+                h1().check(&state(0.98, (roll, 0.0, -60.0), &[ANKLE, ANKLE])),
+                None
+            );
         }
         for roll in [16.0, -16.0] {
-            let e = h1().check(&state(0.98, (roll, 0.0, -60.0), &[ANKLE, ANKLE])).unwrap();
+            let e = h1()
+                .check(&state(0.98, (roll, 0.0, -60.0), &[ANKLE, ANKLE]))
+                .unwrap();
             assert_eq!(e.rule, FallRule::Roll);
             assert_relative_eq!(e.roll_deg, roll, epsilon = 1e-9);
             assert_relative_eq!(e.pitch_deg, 0.0, epsilon = 1e-9);
@@ -374,22 +397,31 @@ mod tests {
     #[test]
     fn roll_and_pitch_are_not_confused() {
         // 30° pitch is within 35° although it is beyond the 15° roll limit; 10° roll with it is still fine.
-        assert_eq!(h1().check(&state(0.98, (10.0, 30.0, 0.0), &[ANKLE, ANKLE])), None);
+        assert_eq!(
+            h1().check(&state(0.98, (10.0, 30.0, 0.0), &[ANKLE, ANKLE])),
+            None
+        );
         // 20° roll with 5° pitch is a roll fall.
-        let e = h1().check(&state(0.98, (20.0, 5.0, 0.0), &[ANKLE, ANKLE])).unwrap();
+        let e = h1()
+            .check(&state(0.98, (20.0, 5.0, 0.0), &[ANKLE, ANKLE]))
+            .unwrap();
         assert_eq!(e.rule, FallRule::Roll);
     }
 
     #[test]
     fn upside_down_is_a_roll_fall() {
-        let e = h1().check(&state(0.98, (180.0, 0.0, 0.0), &[ANKLE, ANKLE])).unwrap();
+        let e = h1()
+            .check(&state(0.98, (180.0, 0.0, 0.0), &[ANKLE, ANKLE]))
+            .unwrap();
         assert_eq!(e.rule, FallRule::Roll);
         assert_relative_eq!(e.roll_deg.abs(), 180.0, epsilon = 1e-9);
     }
 
     #[test]
     fn pitch_is_reported_before_roll() {
-        let e = h1().check(&state(0.2, (20.0, 40.0, 0.0), &[ANKLE, ANKLE])).unwrap();
+        let e = h1()
+            .check(&state(0.2, (20.0, 40.0, 0.0), &[ANKLE, ANKLE]))
+            .unwrap();
         assert_eq!(e.rule, FallRule::Pitch);
     }
 
@@ -397,7 +429,11 @@ mod tests {
     fn height_rule_alone_uses_the_lowest_sole() {
         // Base 0.55 m above the sole of the planted foot (the other is lifted 0.3 m): 0.55 ≥ 0.5, no fall.
         let s = state(0.55, (0.0, 0.0, 0.0), &[ANKLE + 0.3, ANKLE]);
-        assert_relative_eq!(h1().measure(&s).base_height_above_foot_m.unwrap(), 0.55, epsilon = 1e-12);
+        assert_relative_eq!(
+            h1().measure(&s).base_height_above_foot_m.unwrap(),
+            0.55,
+            epsilon = 1e-12
+        );
         assert_eq!(h1().check(&s), None);
         // Sunk to 0.45 m: fall on the height rule with the measured height.
         let s = state(0.45, (0.0, 0.0, 0.0), &[ANKLE, ANKLE + 0.3]);
@@ -406,7 +442,11 @@ mod tests {
         assert_relative_eq!(e.base_height_above_foot_m.unwrap(), 0.45, epsilon = 1e-12);
         // On a floor at z = 2 m: base z 2.9, ankle 2.0758 → 0.9 m above the sole.
         let s = state(2.9, (0.0, 0.0, 0.0), &[2.0 + ANKLE, 2.0 + ANKLE]);
-        assert_relative_eq!(h1().measure(&s).base_height_above_foot_m.unwrap(), 0.9, epsilon = 1e-12);
+        assert_relative_eq!(
+            h1().measure(&s).base_height_above_foot_m.unwrap(),
+            0.9,
+            epsilon = 1e-12
+        );
         assert_eq!(h1().check(&s), None);
     }
 
@@ -421,24 +461,44 @@ mod tests {
 
     #[test]
     fn go2_threshold_derivation() {
-        assert_relative_eq!(min_base_height_for(H1_STANDING_BASE_ABOVE_SOLE_M), 0.5, epsilon = 1e-12);
+        assert_relative_eq!(
+            min_base_height_for(H1_STANDING_BASE_ABOVE_SOLE_M),
+            0.5,
+            epsilon = 1e-12
+        );
         let go2_standing = GO2_STANDING_BASE_ABOVE_FOOT_CENTRE_M + GO2_FOOT_RADIUS_M;
         assert_relative_eq!(go2_standing, 0.322, epsilon = 1e-12);
         // 0.5 / 0.98 · 0.322 = 0.16429 → rounded down to 0.15.
-        assert_relative_eq!(min_base_height_for(go2_standing), 0.164_285_714, epsilon = 1e-8);
+        assert_relative_eq!(
+            min_base_height_for(go2_standing),
+            0.164_285_714,
+            epsilon = 1e-8
+        );
         assert!(GO2_MIN_BASE_HEIGHT_ABOVE_SOLE_M <= min_base_height_for(go2_standing));
         let go2 = FallDetector::new(FallConfig::go2()).unwrap();
         // Standing: base 0.30 above four foot centres at z = 0.022 → 0.322 above the sole.
         let f = GO2_FOOT_RADIUS_M;
         let standing = state(0.322, (0.0, 0.0, 0.0), &[f, f, f, f]);
-        assert_relative_eq!(go2.measure(&standing).base_height_above_foot_m.unwrap(), 0.322, epsilon = 1e-12);
+        assert_relative_eq!(
+            go2.measure(&standing).base_height_above_foot_m.unwrap(),
+            0.322,
+            epsilon = 1e-12
+        );
         assert_eq!(go2.check(&standing), None);
         // Soft stance at z 0.20: no fall. Lying on the belly at z 0.10: fall.
-        assert_eq!(go2.check(&state(0.20, (0.0, 0.0, 0.0), &[f, f, f, f])), None);
-        let e = go2.check(&state(0.10, (0.0, 0.0, 0.0), &[f, f, f, f])).unwrap();
+        assert_eq!(
+            go2.check(&state(0.20, (0.0, 0.0, 0.0), &[f, f, f, f])),
+            None
+        );
+        let e = go2
+            .check(&state(0.10, (0.0, 0.0, 0.0), &[f, f, f, f]))
+            .unwrap();
         assert_eq!(e.rule, FallRule::BaseHeight);
         // And H1's rule would call the standing Go2 fallen.
-        assert!(FallDetector::new(FallConfig::h1()).unwrap().check(&standing).is_some());
+        assert!(FallDetector::new(FallConfig::h1())
+            .unwrap()
+            .check(&standing)
+            .is_some());
     }
 
     #[test]

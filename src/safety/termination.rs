@@ -144,9 +144,9 @@ impl From<Termination> for TerminationReason {
         match termination {
             Termination::Fall(event) => TerminationReason::Fall(event),
             Termination::Stuck(event) => TerminationReason::Stuck(event),
-            Termination::NonFiniteState { time_s, field } => {
-                TerminationReason::Error(format!("non-finite {field} in the robot state at t = {time_s} s"))
-            }
+            Termination::NonFiniteState { time_s, field } => TerminationReason::Error(format!(
+                "non-finite {field} in the robot state at t = {time_s} s"
+            )),
         }
     }
 }
@@ -222,14 +222,19 @@ mod tests {
             text,
             "stuck at t = 40.000 s: moved 0.050 m and turned 3.0° in 12.50 s of commanded motion"
         );
-        assert_eq!(TerminationReason::Error("sim died".into()).to_string(), "error: sim died");
+        assert_eq!(
+            TerminationReason::Error("sim died".into()).to_string(),
+            "error: sim died"
+        );
         assert_eq!(TerminationReason::Stop.to_string(), "stop");
         assert_eq!(TerminationReason::MaxSteps.to_string(), "max_steps");
         let no_feet = FallEvent {
             base_height_above_foot_m: None,
             ..fall()
         };
-        assert!(TerminationReason::Fall(no_feet).to_string().ends_with("base height not measured (no feet)"));
+        assert!(TerminationReason::Fall(no_feet)
+            .to_string()
+            .ends_with("base height not measured (no feet)"));
     }
 
     #[test]
@@ -262,14 +267,26 @@ mod tests {
         let reason = TerminationReason::from(t);
         assert!(!reason.is_fall());
         assert_eq!(reason.as_str(), "error");
-        assert!(reason.to_string().contains("non-finite base pose"), "{reason}");
+        assert!(
+            reason.to_string().contains("non-finite base pose"),
+            "{reason}"
+        );
     }
 
     #[test]
     fn termination_converts_to_the_same_reason() {
-        assert_eq!(TerminationReason::from(Termination::Fall(fall())), TerminationReason::Fall(fall()));
-        assert_eq!(TerminationReason::from(Termination::Stuck(stuck())), TerminationReason::Stuck(stuck()));
-        assert_eq!(Termination::Fall(fall()).to_string(), TerminationReason::Fall(fall()).to_string());
+        assert_eq!(
+            TerminationReason::from(Termination::Fall(fall())),
+            TerminationReason::Fall(fall())
+        );
+        assert_eq!(
+            TerminationReason::from(Termination::Stuck(stuck())),
+            TerminationReason::Stuck(stuck())
+        );
+        assert_eq!(
+            Termination::Fall(fall()).to_string(),
+            TerminationReason::Fall(fall()).to_string()
+        );
         assert!(TerminationReason::Fall(fall()).is_fall());
         assert!(TerminationReason::Stuck(stuck()).is_stuck());
         assert!(!TerminationReason::Stop.is_fall() && !TerminationReason::Stop.is_stuck());

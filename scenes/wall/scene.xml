@@ -1,0 +1,31 @@
+<!--
+  gaitgap wall world: the flat floor with a wall across the way 1.0 m ahead of the origin (+x), 4 m wide and
+  1.5 m high. A robot commanded forward from the origin walks into it: the scene for stuck detection.
+-->
+<mujoco model="wall">
+  <compiler angle="radian"/>
+
+  <statistic center="0.5 0 0.5" extent="2.5"/>
+
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <rgba haze="0.15 0.25 0.35 1"/>
+    <global azimuth="150" elevation="-20"/>
+  </visual>
+
+  <asset>
+    <texture name="skybox" type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
+    <texture name="checker" type="2d" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3"
+      markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="floor" texture="checker" texuniform="true" texrepeat="5 5" reflectance="0.2"/>
+    <material name="wall" rgba="0.75 0.72 0.68 1"/>
+  </asset>
+
+  <worldbody>
+    <light name="sun" pos="0 0 3.5" dir="0 0 -1" directional="true"/>
+    <light name="fill" pos="2 -2 3" dir="-0.5 0.5 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="1.0 0.005 0.0001"/>
+    <!-- Near face at x = 1.0 m: centre 1.05, half-thickness 0.05. -->
+    <geom name="wall" type="box" pos="1.05 0 0.75" size="0.05 2 0.75" material="wall" friction="1.0 0.005 0.0001"/>
+  </worldbody>
+</mujoco>

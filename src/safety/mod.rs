@@ -1,0 +1,274 @@
+//! Safety: fall and stuck detection on every control tick, and why an episode ended.
+//!
+//! - [`fall`]: VLN-PE's fall rule (pitch, roll, base height above the lowest sole), per robot.
+//! - [`stuck`]: no progress over a window of commanded motion, with wrapped heading increments.
+//! - [`termination`]: the per-tick [`Termination`] and the episode-level [`TerminationReason`] written to reports.
+//!
+//! [`SafetyMonitor`] runs both detectors on each tick. Unlike VLN-PE, it runs on every control tick (a fall in the
+//! middle of an action is seen when it happens), and its enable switches are read. Depends only on `robot`.
+
+pub mod fall;
+pub mod stuck;
+pub mod termination;
+
+use serde::{Deserialize, Serialize};
+
+use crate::robot::RobotState;
+
+pub use fall::{FallConfig, FallDetector, FallMeasurement};
+pub use stuck::{StuckConfig, StuckDetector};
+pub use termination::{FallEvent, FallRule, StuckEvent, Termination, TerminationReason};
+
+/// A safety configuration that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum SafetyError {
+    /// A threshold is out of its range.
+    #[error("invalid safety configuration: `{field}` = {value}, expected {requirement}")]
+    InvalidConfig {
+        /// Key, as `section.key`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// What the value must be.
+        requirement: &'static str,
+    },
+    /// No fall configuration is known for this robot.
+    #[error("no fall configuration for robot `{name}`; known robots: {known}")]
+    UnknownRobot {
+        /// Requested name.
+        name: String,
+        /// Comma-separated known names.
+        known: String,
+    },
+}
+
+/// Both detectors' settings (`[safety]` in TOML). Missing keys take the defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SafetyConfig {
+    /// Run the fall check (default: true).
+    pub fall_enabled: bool,
+    /// Run the stuck check (default: true).
+    pub stuck_enabled: bool,
+    /// Fall thresholds (default: VLN-PE's H1 values; see [`FallConfig::for_robot`]).
+    pub fall: FallConfig,
+    /// Stuck thresholds (default: VLN-PE's values).
+    pub stuck: StuckConfig,
+}
+
+impl Default for SafetyConfig {
+    fn default() -> SafetyConfig {
+        SafetyConfig {
+            fall_enabled: true,
+            stuck_enabled: true,
+            fall: FallConfig::default(),
+            stuck: StuckConfig::default(),
+        }
+    }
+}
+
+impl SafetyConfig {
+    /// Defaults with the named robot's fall configuration (`"h1"`, `"go2"`).
+    pub fn for_robot(name: &str) -> Result<SafetyConfig, SafetyError> {
+        Ok(SafetyConfig {
+            fall: FallConfig::for_robot(name)?,
+            ..SafetyConfig::default()
+        })
+    }
+}
+
+/// Fall and stuck detection for one episode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SafetyMonitor {
+    config: SafetyConfig,
+    fall: FallDetector,
+    stuck: StuckDetector,
+}
+
+impl SafetyMonitor {
+    /// A monitor for a validated configuration.
+    pub fn new(config: SafetyConfig) -> Result<SafetyMonitor, SafetyError> {
+        Ok(SafetyMonitor {
+            config,
+            fall: FallDetector::new(config.fall)?,
+            stuck: StuckDetector::new(config.stuck)?,
+        })
+    }
+
+    /// Its configuration.
+    pub fn config(&self) -> &SafetyConfig {
+        &self.config
+    }
+
+    /// The stuck detector (to read its window for logging).
+    pub fn stuck_detector(&self) -> &StuckDetector {
+        &self.stuck
+    }
+
+    /// The fall detector (to measure roll, pitch and height for logging).
+    pub fn fall_detector(&self) -> &FallDetector {
+        &self.fall
+    }
+
+    /// Forgets the stuck window (call at episode start and after teleporting the robot).
+    pub fn reset(&mut self) {
+        self.stuck.reset();
+    }
+
+    /// Checks one control tick; `motion_commanded` says whether the command in force since the previous tick
+    /// asked for motion (see [`stuck`]). Returns, in this order of precedence:
+    /// [`Termination::NonFiniteState`] if the time, base pose or a foot position is NaN or ±∞; a fall; stuck.
+    /// The stuck detector is fed on every tick, including one that reports a fall.
+    pub fn check(&mut self, state: &RobotState, motion_commanded: bool) -> Option<Termination> {
+        if let Some(field) = non_finite_field(state) {
+            self.stuck.reset();
+            return Some(Termination::NonFiniteState {
+                time_s: state.time,
+                field: field.to_string(),
+            });
+        }
+        let stuck = if self.config.stuck_enabled {
+            self.stuck.check(state, motion_commanded)
+        } else {
+            None
+        };
+        let fall = if self.config.fall_enabled {
+            self.fall.check(state)
+        } else {
+            None
+        };
+        fall.map(Termination::Fall)
+            .or(stuck.map(Termination::Stuck))
+    }
+}
+
+/// The first part of `state` the detectors read that is not finite.
+fn non_finite_field(state: &RobotState) -> Option<&'static str> {
+    let pose = &state.world_from_base;
+    if !state.time.is_finite() {
+        Some("time")
+    } else if !(pose.translation.vector.iter().all(|v| v.is_finite())
+        && pose.rotation.coords.iter().all(|v| v.is_finite()))
+    {
+        Some("base pose")
+    } else if !state
+        .feet
+        .iter()
+        .all(|foot| foot.pos_in_world.iter().all(|v| v.is_finite()))
+    {
+        Some("foot position")
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+
+    use super::*;
+
+    fn standing_h1(time: f64) -> RobotState {
+        let mut s = RobotState::zeros(0, 2);
+        s.time = time;
+        s.world_from_base = Isometry3::translation(0.0, 0.0, 0.98);
+        for foot in &mut s.feet {
+            foot.pos_in_world = Vector3::new(0.0, 0.0, 0.0758);
+        }
+        s
+    }
+
+    fn monitor() -> SafetyMonitor {
+        SafetyMonitor::new(SafetyConfig::for_robot("h1").unwrap()).unwrap()
+    }
+
+    #[test]
+    fn identity_standing_pose_never_terminates_without_motion_command() {
+        let mut m = monitor();
+        for k in 0..2000 {
+            assert_eq!(m.check(&standing_h1(k as f64 * 0.02), false), None);
+        }
+    }
+
+    #[test]
+    fn standing_still_while_commanded_ends_stuck() {
+        let mut m = monitor();
+        let hit = (0..=625).find_map(|k| m.check(&standing_h1(k as f64 * 0.02), true));
+        match hit {
+            Some(Termination::Stuck(e)) => assert!((e.time_s - 12.5).abs() < 1e-9),
+            other => panic!("expected stuck, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn fall_takes_precedence_over_stuck() {
+        let mut m = monitor();
+        for k in 0..625 {
+            assert_eq!(m.check(&standing_h1(k as f64 * 0.02), true), None);
+        }
+        let mut s = standing_h1(12.5);
+        s.world_from_base.rotation = UnitQuaternion::from_euler_angles(0.5, 0.0, 0.0);
+        match m.check(&s, true) {
+            Some(Termination::Fall(e)) => assert_eq!(e.rule, FallRule::Roll),
+            other => panic!("expected fall, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn disabled_checks_are_not_run() {
+        let config = SafetyConfig {
+            fall_enabled: false,
+            stuck_enabled: false,
+            ..SafetyConfig::default()
+        };
+        let mut m = SafetyMonitor::new(config).unwrap();
+        let mut s = standing_h1(0.0);
+        s.world_from_base.translation = Translation3::new(0.0, 0.0, 0.1);
+        for k in 0..1000 {
+            s.time = k as f64 * 0.02;
+            assert_eq!(m.check(&s, true), None);
+        }
+    }
+
+    #[test]
+    fn non_finite_state_is_reported_not_ignored() {
+        let mut m = monitor();
+        let mut s = standing_h1(1.0);
+        s.world_from_base.rotation =
+            UnitQuaternion::new_unchecked(Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+        match m.check(&s, true) {
+            Some(Termination::NonFiniteState { field, .. }) => assert_eq!(field, "base pose"),
+            other => panic!("expected non-finite, got {other:?}"),
+        }
+        let mut s = standing_h1(1.0);
+        s.feet[1].pos_in_world.z = f64::INFINITY;
+        assert!(matches!(
+            m.check(&s, true),
+            Some(Termination::NonFiniteState { ref field, .. }) if field == "foot position"
+        ));
+        let s = standing_h1(f64::NAN);
+        assert!(matches!(
+            m.check(&s, true),
+            Some(Termination::NonFiniteState { ref field, .. }) if field == "time"
+        ));
+    }
+
+    #[test]
+    fn config_from_toml_with_sections() {
+        let text = r#"
+            stuck_enabled = false
+            [fall]
+            min_base_height_above_foot_m = 0.15
+            foot_to_sole_offset_m = 0.022
+            [stuck]
+            window_s = 10.0
+        "#;
+        let c: SafetyConfig = toml::from_str(text).unwrap();
+        assert!(c.fall_enabled && !c.stuck_enabled);
+        assert_eq!(c.fall, FallConfig::go2());
+        assert_eq!(c.stuck.window_s, 10.0);
+        assert_eq!(c.stuck.min_displacement_m, 0.2);
+        assert!(SafetyConfig::for_robot("atlas").is_err());
+    }
+}
