@@ -5,8 +5,10 @@
 
 pub mod bridge;
 pub mod control;
+pub mod math;
 pub mod paths;
 pub mod robot;
 pub mod session;
+pub mod walker;
 pub mod metrics;
 pub mod safety;

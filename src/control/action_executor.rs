@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::discrete_action::{ActionSizes, DiscreteAction};
 use super::locomotion::VelocityCommand;
+use crate::math::wrap_angle;
 use crate::robot::RobotState;
 
 /// How discrete actions are executed.
@@ -46,20 +47,30 @@ pub struct ClosedLoopConfig {
     pub position_tolerance_m: f64,
     /// … and the heading error below this [deg] (default 2).
     pub yaw_tolerance_deg: f64,
-    /// Forward/lateral speed per metre of error [1/s] (default 1.5).
+    /// Forward speed per metre of error along the heading [1/s] (default 1.5).
     pub position_gain: f64,
+    /// Lateral speed per metre of error across the heading [1/s] (default 0.5; low, because a trotting or stepping
+    /// robot answers a lateral command slowly and a stiff loop makes it sway).
+    pub lateral_gain: f64,
     /// Largest forward speed commanded [m/s] (default 0.5).
     pub max_speed_m_s: f64,
     /// Smallest forward speed commanded while outside the tolerance [m/s] (default 0.12).
     pub min_speed_m_s: f64,
-    /// Largest lateral speed commanded [m/s] (default 0.15).
+    /// Largest lateral speed commanded [m/s] (default 0.1).
     pub max_lateral_m_s: f64,
+    /// Largest change of the forward/lateral command [m/s²] (default 1.0): walking controllers fall on steps.
+    pub max_accel_m_s2: f64,
+    /// Largest change of the yaw-rate command [rad/s²] (default 2.0).
+    pub max_yaw_accel_rad_s2: f64,
     /// Yaw rate per radian of heading error [1/s] (default 2.0).
     pub yaw_gain: f64,
     /// Largest yaw rate commanded [rad/s] (default 0.6).
     pub max_yaw_rate_rad_s: f64,
     /// Smallest yaw rate commanded while outside the tolerance [rad/s] (default 0.15).
     pub min_yaw_rate_rad_s: f64,
+    /// The pose must stay within both tolerances this long before the action is done [s] (default 0.2); the P
+    /// loop keeps closing the error meanwhile, so the action ends well inside the tolerance, not on its edge.
+    pub settle_s: f64,
     /// An action that has not converged after this long ends as timed out [s] (default 8).
     pub timeout_s: f64,
 }
@@ -70,12 +81,16 @@ impl Default for ClosedLoopConfig {
             position_tolerance_m: 0.05,
             yaw_tolerance_deg: 2.0,
             position_gain: 1.5,
+            lateral_gain: 0.5,
             max_speed_m_s: 0.5,
             min_speed_m_s: 0.12,
-            max_lateral_m_s: 0.15,
+            max_lateral_m_s: 0.1,
+            max_accel_m_s2: 1.0,
+            max_yaw_accel_rad_s2: 2.0,
             yaw_gain: 2.0,
             max_yaw_rate_rad_s: 0.6,
             min_yaw_rate_rad_s: 0.15,
+            settle_s: 0.2,
             timeout_s: 8.0,
         }
     }
@@ -149,16 +164,6 @@ impl Pose2 {
     }
 }
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(angle: f64) -> f64 {
-    let wrapped = (angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    if wrapped <= -std::f64::consts::PI {
-        wrapped + std::f64::consts::TAU
-    } else {
-        wrapped
-    }
-}
-
 /// How an action ended.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ActionOutcome {
@@ -189,6 +194,8 @@ pub enum ExecutorStep {
 struct Active {
     action: DiscreteAction,
     started_at: f64,
+    /// Sim time since which the pose has been within tolerance (closed loop).
+    settled_since: Option<f64>,
 }
 
 /// Turns discrete actions into velocity commands (or teleports) tick by tick.
@@ -197,6 +204,9 @@ pub struct ActionExecutor {
     config: ExecutorConfig,
     goal: Pose2,
     active: Option<Active>,
+    /// Last closed-loop command and its sim time, for the acceleration limits (carried across actions).
+    last_command: VelocityCommand,
+    last_time: Option<f64>,
 }
 
 fn with_minimum(value: f64, minimum: f64, maximum: f64) -> f64 {
@@ -210,6 +220,8 @@ impl ActionExecutor {
             config,
             goal: Pose2::default(),
             active: None,
+            last_command: VelocityCommand::ZERO,
+            last_time: None,
         }
     }
 
@@ -222,6 +234,23 @@ impl ActionExecutor {
     pub fn reset(&mut self, state: &RobotState) {
         self.goal = Pose2::of_base(state);
         self.active = None;
+        self.last_command = VelocityCommand::ZERO;
+        self.last_time = None;
+    }
+
+    /// Limits how fast the closed-loop command changes.
+    fn ramp(&mut self, target: VelocityCommand, time: f64) -> VelocityCommand {
+        let c = &self.config.closed_loop;
+        let dt = self.last_time.map_or(0.0, |t| (time - t).max(0.0));
+        let step = |from: f64, to: f64, rate: f64| from + (to - from).clamp(-rate * dt, rate * dt);
+        let command = VelocityCommand {
+            vx: step(self.last_command.vx, target.vx, c.max_accel_m_s2),
+            vy: step(self.last_command.vy, target.vy, c.max_accel_m_s2),
+            wz: step(self.last_command.wz, target.wz, c.max_yaw_accel_rad_s2),
+        };
+        self.last_command = command;
+        self.last_time = Some(time);
+        command
     }
 
     /// The current goal pose.
@@ -241,6 +270,7 @@ impl ActionExecutor {
         self.active = Some(Active {
             action,
             started_at: state.time,
+            settled_since: None,
         });
         if self.config.mode == ExecutionMode::Flash && action != DiscreteAction::Stop {
             return ExecutorStep::Teleport(self.goal);
@@ -314,7 +344,15 @@ impl ActionExecutor {
                 let position_ok = along.hypot(across) < c.position_tolerance_m;
                 let yaw_ok = yaw_error.abs() < c.yaw_tolerance_deg.to_radians();
                 if position_ok && yaw_ok {
-                    return finish(self, false);
+                    let since = match self.active.as_mut() {
+                        Some(a) => *a.settled_since.get_or_insert(state.time),
+                        None => state.time,
+                    };
+                    if state.time - since >= c.settle_s - 1e-9 {
+                        return finish(self, false);
+                    }
+                } else if let Some(a) = self.active.as_mut() {
+                    a.settled_since = None;
                 }
                 if elapsed >= c.timeout_s {
                     return finish(self, true);
@@ -324,13 +362,17 @@ impl ActionExecutor {
                 } else {
                     0.0
                 };
-                let vy = (c.position_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
+                let vy = (c.lateral_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
                 let wz = if yaw_ok {
                     c.yaw_gain * yaw_error
                 } else {
-                    with_minimum(c.yaw_gain * yaw_error, c.min_yaw_rate_rad_s, c.max_yaw_rate_rad_s)
+                    with_minimum(
+                        c.yaw_gain * yaw_error,
+                        c.min_yaw_rate_rad_s,
+                        c.max_yaw_rate_rad_s,
+                    )
                 };
-                ExecutorStep::Drive(VelocityCommand { vx, vy, wz })
+                ExecutorStep::Drive(self.ramp(VelocityCommand { vx, vy, wz }, state.time))
             }
         }
     }
@@ -352,42 +394,68 @@ mod tests {
     }
 
     #[test]
-    fn wrap_angle_maps_into_half_open_interval() {
-        use std::f64::consts::PI;
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(0.1 - 2.0 * PI) - 0.1).abs() < 1e-12);
-    }
-
-    #[test]
     fn goals_accumulate_from_the_previous_goal_not_the_measured_pose() {
         let mut executor = ActionExecutor::new(ExecutorConfig::default());
         executor.reset(&state_at(0.0, 0.0, 0.0, 0.0));
         executor.begin(DiscreteAction::Forward, &state_at(0.0, 0.0, 0.0, 0.0));
-        // The robot overshoots to 0.27 m and the action ends within tolerance.
-        assert!(matches!(executor.tick(&state_at(0.27, 0.0, 0.0, 1.0)), ExecutorStep::Done(_)));
-        executor.begin(DiscreteAction::TurnLeft, &state_at(0.27, 0.0, 0.0, 1.0));
+        // The robot overshoots to 0.27 m: within tolerance, so after the settle time the action ends.
+        assert!(matches!(
+            executor.tick(&state_at(0.27, 0.0, 0.0, 1.0)),
+            ExecutorStep::Drive(_)
+        ));
+        assert!(matches!(
+            executor.tick(&state_at(0.27, 0.0, 0.0, 1.2)),
+            ExecutorStep::Done(_)
+        ));
+        executor.begin(DiscreteAction::TurnLeft, &state_at(0.27, 0.0, 0.0, 1.2));
         let goal = executor.goal();
         assert!((goal.x - 0.25).abs() < 1e-12 && (goal.yaw - 15f64.to_radians()).abs() < 1e-12);
     }
 
     #[test]
-    fn closed_loop_drives_toward_the_goal_with_minimum_speeds() {
+    fn closed_loop_drives_toward_the_goal_with_minimum_speeds_and_ramps() {
         let mut executor = ActionExecutor::new(ExecutorConfig::default());
         let start = state_at(1.0, 2.0, std::f64::consts::FRAC_PI_2, 0.0);
         executor.reset(&start);
-        let ExecutorStep::Drive(cmd) = executor.begin(DiscreteAction::Forward, &start) else { panic!() };
-        assert!((cmd.vx - 0.375).abs() < 1e-9 && cmd.vy.abs() < 1e-9 && cmd.wz.abs() < 1e-9, "{cmd:?}");
-        // Nearly there: speed is held at the minimum.
-        let near = state_at(1.0, 2.18, std::f64::consts::FRAC_PI_2, 0.5);
-        let ExecutorStep::Drive(cmd) = executor.tick(&near) else { panic!() };
+        // The first tick starts from rest: the acceleration limit holds the command at zero.
+        let ExecutorStep::Drive(cmd) = executor.begin(DiscreteAction::Forward, &start) else {
+            panic!()
+        };
+        assert_eq!(cmd, VelocityCommand::ZERO);
+        // 1 s later the ramp allows 1 m/s, so the P law's 1.5 × 0.25 m passes unchanged.
+        let later = state_at(1.0, 2.0, std::f64::consts::FRAC_PI_2, 1.0);
+        let ExecutorStep::Drive(cmd) = executor.tick(&later) else {
+            panic!()
+        };
+        assert!(
+            (cmd.vx - 0.375).abs() < 1e-9 && cmd.vy.abs() < 1e-9 && cmd.wz.abs() < 1e-9,
+            "{cmd:?}"
+        );
+        // Nearly there: speed is held at the minimum (reached within the ramp's 0.5 m/s in 0.5 s).
+        let near = state_at(1.0, 2.18, std::f64::consts::FRAC_PI_2, 1.5);
+        let ExecutorStep::Drive(cmd) = executor.tick(&near) else {
+            panic!()
+        };
         assert!((cmd.vx - 0.12).abs() < 1e-9, "{cmd:?}");
-        // A turn that has 1° left to go still turns at the minimum rate.
+        // Ramp: 10 ms later and 0.1 m further back, the command may rise by only 0.01 m/s.
+        let back = state_at(1.0, 2.08, std::f64::consts::FRAC_PI_2, 1.51);
+        let ExecutorStep::Drive(cmd) = executor.tick(&back) else {
+            panic!()
+        };
+        assert!((cmd.vx - 0.13).abs() < 1e-9, "{cmd:?}");
+        // A turn that has 3° left to go still turns at the minimum rate.
         let mut executor = ActionExecutor::new(ExecutorConfig::default());
         executor.reset(&start);
         executor.begin(DiscreteAction::TurnRight, &start);
-        let almost = state_at(1.0, 2.0, std::f64::consts::FRAC_PI_2 - 12f64.to_radians(), 0.5);
-        let ExecutorStep::Drive(cmd) = executor.tick(&almost) else { panic!() };
+        let almost = state_at(
+            1.0,
+            2.0,
+            std::f64::consts::FRAC_PI_2 - 12f64.to_radians(),
+            0.5,
+        );
+        let ExecutorStep::Drive(cmd) = executor.tick(&almost) else {
+            panic!()
+        };
         assert!((cmd.wz + 0.15).abs() < 1e-9, "{cmd:?}");
     }
 
@@ -398,7 +466,9 @@ mod tests {
         let start = state_at(0.0, 0.0, 0.0, 0.0);
         executor.reset(&start);
         executor.begin(DiscreteAction::Forward, &start);
-        let ExecutorStep::Done(outcome) = executor.tick(&state_at(0.0, 0.0, 0.0, 8.0)) else { panic!() };
+        let ExecutorStep::Done(outcome) = executor.tick(&state_at(0.0, 0.0, 0.0, 8.0)) else {
+            panic!()
+        };
         assert!(outcome.timed_out && (outcome.position_error_m - 0.25).abs() < 1e-12);
     }
 
@@ -410,10 +480,18 @@ mod tests {
         });
         let start = state_at(0.0, 0.0, 0.0, 0.0);
         executor.reset(&start);
-        let ExecutorStep::Drive(cmd) = executor.begin(DiscreteAction::TurnLeft, &start) else { panic!() };
+        let ExecutorStep::Drive(cmd) = executor.begin(DiscreteAction::TurnLeft, &start) else {
+            panic!()
+        };
         assert_eq!(cmd.wz, 1.047);
-        assert!(matches!(executor.tick(&state_at(0.0, 0.0, 0.0, 0.248)), ExecutorStep::Drive(_)));
-        assert!(matches!(executor.tick(&state_at(0.0, 0.0, 0.0, 0.25)), ExecutorStep::Done(_)));
+        assert!(matches!(
+            executor.tick(&state_at(0.0, 0.0, 0.0, 0.248)),
+            ExecutorStep::Drive(_)
+        ));
+        assert!(matches!(
+            executor.tick(&state_at(0.0, 0.0, 0.0, 0.25)),
+            ExecutorStep::Done(_)
+        ));
     }
 
     #[test]
@@ -424,7 +502,9 @@ mod tests {
         });
         let start = state_at(0.0, 0.0, 0.0, 0.0);
         executor.reset(&start);
-        let ExecutorStep::Teleport(pose) = executor.begin(DiscreteAction::Forward, &start) else { panic!() };
+        let ExecutorStep::Teleport(pose) = executor.begin(DiscreteAction::Forward, &start) else {
+            panic!()
+        };
         assert!((pose.x - 0.25).abs() < 1e-12 && pose.y.abs() < 1e-12);
     }
 }

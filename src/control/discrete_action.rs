@@ -121,7 +121,10 @@ mod tests {
     fn parses_letters_words_and_codes() {
         let actions = DiscreteAction::parse_list("F f,forward L 3 s").expect("valid");
         use DiscreteAction::*;
-        assert_eq!(actions, vec![Forward, Forward, Forward, TurnLeft, TurnRight, Stop]);
+        assert_eq!(
+            actions,
+            vec![Forward, Forward, Forward, TurnLeft, TurnRight, Stop]
+        );
         for a in [Stop, Forward, TurnLeft, TurnRight] {
             assert_eq!(DiscreteAction::from_code(i64::from(a.code())), Some(a));
         }

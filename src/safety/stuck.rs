@@ -8,11 +8,12 @@
 //!   whether the command in force over that interval asked for motion, e.g. a FORWARD or TURN action, not the
 //!   warm-up stand or a zero-velocity hold). Intervals without commanded motion **pause** the clock; they do not
 //!   reset it, so a policy cannot dodge the check by interleaving idle ticks, and the warm-up never counts.
-//! - **Window.** It opens at the pose where the first commanded interval began. When its clock reaches `window_s`
-//!   the robot is stuck if its xy displacement since the window opened is < `min_displacement_m` **and** its net
-//!   heading change is < `min_turn_deg` in magnitude. Either way a new window opens at the current pose (VLN-PE
-//!   "moves the reference to now"), so windows tumble, as in VLN-PE: detection comes between one and two windows
-//!   after progress stopped.
+//! - **Window.** The window slides: on every commanded tick the detector looks back `window_s` of motion clock
+//!   and calls the robot stuck if its xy displacement since then is < `min_displacement_m` **and** its net heading
+//!   change is < `min_turn_deg` in magnitude. A robot that walks into a wall after 2 s is therefore caught
+//!   `window_s` after it stopped making progress (VLN-PE's tumbling windows catch it one to two windows later).
+//!   The look-back is kept as checkpoints every `CHECKPOINT_S` of motion clock (at most `window_s / CHECKPOINT_S`
+//!   + 2 of them), so the displacement is measured from a pose at most that much older than the exact window start.
 //! - **Heading.** The net heading change is the sum of per-tick increments, each wrapped to (−π, π]. So crossing
 //!   the ±π seam is a small turn, not a 2π jump (VLN-PE compares raw yaws), jitter across the seam cancels out, and
 //!   a full 360° turn in place accumulates 2π: a robot spinning in place is turning, not stuck. This assumes the
@@ -21,7 +22,7 @@
 //! - Motion that happens while the clock is paused still counts in the displacement and heading, which are
 //!   measured from the window's opening pose.
 
-use std::f64::consts::{PI, TAU};
+use std::collections::VecDeque;
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -34,15 +35,7 @@ use crate::robot::RobotState;
 /// Slack when comparing the window clock with `window_s` [s], so 625 ticks of 0.02 s fill a 12.5 s window.
 const WINDOW_TIME_EPS_S: f64 = 1e-9;
 
-/// `angle` wrapped to (−π, π] [rad].
-pub fn wrap_angle(angle: f64) -> f64 {
-    let wrapped = (angle + PI).rem_euclid(TAU) - PI;
-    if wrapped <= -PI {
-        wrapped + TAU
-    } else {
-        wrapped
-    }
-}
+pub use crate::math::wrap_angle;
 
 /// Stuck thresholds (VLN-PE's values by default). Load from TOML (`[safety.stuck]`); missing keys take the defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,29 +76,42 @@ struct Sample {
     yaw: f64,
 }
 
+/// A pose on the motion clock.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Window {
-    start_xy: Vector2<f64>,
-    elapsed_s: f64,
-    turned_rad: f64,
+struct Checkpoint {
+    /// Motion clock [s].
+    clock_s: f64,
+    xy: Vector2<f64>,
+    /// Accumulated wrapped heading [rad].
+    heading_rad: f64,
 }
 
-/// Per-tick stuck check (see the module docs for the semantics).
+/// Spacing of the look-back checkpoints on the motion clock [s].
+pub const CHECKPOINT_S: f64 = 0.05;
+
+/// Detects a robot that makes no progress while motion is commanded. See the module docs for the semantics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StuckDetector {
     config: StuckConfig,
     previous: Option<Sample>,
-    window: Option<Window>,
+    /// Commanded-motion time so far [s].
+    clock_s: f64,
+    /// Accumulated wrapped heading since the last reset [rad].
+    heading_rad: f64,
+    history: VecDeque<Checkpoint>,
 }
 
 impl StuckDetector {
-    /// A detector for a validated configuration.
+    /// A detector with `config` (validated).
     pub fn new(config: StuckConfig) -> Result<StuckDetector, SafetyError> {
         config.validate()?;
+        let capacity = (config.window_s / CHECKPOINT_S).ceil() as usize + 2;
         Ok(StuckDetector {
             config,
             previous: None,
-            window: None,
+            clock_s: 0.0,
+            heading_rad: 0.0,
+            history: VecDeque::with_capacity(capacity),
         })
     }
 
@@ -114,23 +120,30 @@ impl StuckDetector {
         &self.config
     }
 
-    /// Forgets everything (call at episode start or after teleporting the robot).
+    /// Forgets everything (episode start).
     pub fn reset(&mut self) {
         self.previous = None;
-        self.window = None;
+        self.clock_s = 0.0;
+        self.heading_rad = 0.0;
+        self.history.clear();
     }
 
-    /// Commanded-motion time in the current window [s] (0 before any motion was commanded).
+    /// Commanded-motion time covered by the current look-back [s].
     pub fn window_elapsed_s(&self) -> f64 {
-        self.window.map_or(0.0, |w| w.elapsed_s)
+        self.history
+            .front()
+            .map_or(0.0, |c| self.clock_s - c.clock_s)
     }
 
-    /// Net heading change in the current window [deg].
+    /// Net heading change over the current look-back [deg].
     pub fn window_turned_deg(&self) -> f64 {
-        self.window.map_or(0.0, |w| w.turned_rad.to_degrees())
+        self.history
+            .front()
+            .map_or(0.0, |c| (self.heading_rad - c.heading_rad).to_degrees())
     }
 
-    /// [`update`](Self::update) with the base's xy position and heading from `state`.
+    /// Feeds one control tick; `motion_commanded` says whether the command in force over the interval that ended
+    /// at this tick asked for motion.
     pub fn check(&mut self, state: &RobotState, motion_commanded: bool) -> Option<StuckEvent> {
         let base = state.base_pos();
         self.update(
@@ -141,8 +154,7 @@ impl StuckDetector {
         )
     }
 
-    /// Feeds one tick: sim time [s], base xy in the world [m], heading [rad], and whether motion was commanded
-    /// over the interval that ended at this tick. Returns an event when a window closes without progress.
+    /// [`StuckDetector::check`] on raw values: time [s], base xy [m], heading [rad].
     pub fn update(
         &mut self,
         time_s: f64,
@@ -155,41 +167,67 @@ impl StuckDetector {
             return None;
         }
         let current = Sample { time_s, xy, yaw };
-        let previous = self.previous.replace(current)?;
+        let Some(previous) = self.previous.replace(current) else {
+            return None;
+        };
         let dt = time_s - previous.time_s;
         if dt < 0.0 {
-            self.window = None;
+            self.reset();
+            self.previous = Some(current);
             return None;
         }
-        let dyaw = wrap_angle(yaw - previous.yaw);
-        if let Some(window) = self.window.as_mut() {
-            window.turned_rad += dyaw;
+        self.heading_rad += wrap_angle(yaw - previous.yaw);
+        if !motion_commanded {
+            return None;
         }
-        if motion_commanded {
-            let window = self.window.get_or_insert(Window {
-                start_xy: previous.xy,
-                elapsed_s: 0.0,
-                turned_rad: dyaw,
+        if self.history.is_empty() {
+            // The window opens where the first commanded interval began.
+            self.history.push_back(Checkpoint {
+                clock_s: self.clock_s,
+                xy: previous.xy,
+                heading_rad: self.heading_rad - wrap_angle(yaw - previous.yaw),
             });
-            window.elapsed_s += dt;
         }
-        let window = self.window?;
-        if window.elapsed_s + WINDOW_TIME_EPS_S < self.config.window_s {
+        self.clock_s += dt;
+        let here = Checkpoint {
+            clock_s: self.clock_s,
+            xy,
+            heading_rad: self.heading_rad,
+        };
+        if self
+            .history
+            .back()
+            .is_some_and(|last| here.clock_s - last.clock_s >= CHECKPOINT_S - WINDOW_TIME_EPS_S)
+        {
+            self.history.push_back(here);
+        }
+        // Keep the newest checkpoint that is at least a window old at the front.
+        let window = self.config.window_s;
+        while self.history.len() >= 2
+            && self.clock_s - self.history[1].clock_s + WINDOW_TIME_EPS_S >= window
+        {
+            self.history.pop_front();
+        }
+        let start = *self.history.front()?;
+        let elapsed_s = self.clock_s - start.clock_s;
+        if elapsed_s + WINDOW_TIME_EPS_S < window {
             return None;
         }
-        self.window = Some(Window {
-            start_xy: xy,
-            elapsed_s: 0.0,
-            turned_rad: 0.0,
-        });
-        let displacement_m = (xy - window.start_xy).norm();
+        let displacement_m = (xy - start.xy).norm();
+        let turned_rad = self.heading_rad - start.heading_rad;
         let stuck = displacement_m < self.config.min_displacement_m
-            && window.turned_rad.abs() < self.config.min_turn_deg.to_radians();
-        stuck.then(|| StuckEvent {
+            && turned_rad.abs() < self.config.min_turn_deg.to_radians();
+        if !stuck {
+            return None;
+        }
+        // Start a fresh window, so successive events are at least a window apart.
+        self.history.clear();
+        self.history.push_back(here);
+        Some(StuckEvent {
             time_s,
-            window_s: window.elapsed_s,
+            window_s: elapsed_s,
             displacement_m,
-            turned_deg: window.turned_rad.to_degrees(),
+            turned_deg: turned_rad.to_degrees(),
         })
     }
 }
@@ -201,6 +239,7 @@ mod tests {
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
     use super::*;
+    use std::f64::consts::TAU;
 
     const DT: f64 = 0.02;
     /// Ticks in a 12.5 s window at 50 Hz.
@@ -228,19 +267,6 @@ mod tests {
     }
 
     #[test]
-    fn wrap_angle_maps_into_half_open_interval() {
-        assert_relative_eq!(wrap_angle(0.0), 0.0);
-        assert_relative_eq!(wrap_angle(PI), PI);
-        assert_relative_eq!(wrap_angle(-PI), PI);
-        assert_relative_eq!(wrap_angle(3.0 * PI), PI, epsilon = 1e-12);
-        assert_relative_eq!(wrap_angle(TAU + 0.1), 0.1, epsilon = 1e-12);
-        assert_relative_eq!(wrap_angle(-TAU - 0.1), -0.1, epsilon = 1e-12);
-        // From 179° to −179° is +2°, not −358°.
-        let step = wrap_angle(f64::to_radians(-179.0) - f64::to_radians(179.0));
-        assert_relative_eq!(step.to_degrees(), 2.0, epsilon = 1e-9);
-    }
-
-    #[test]
     fn standing_still_under_command_is_stuck_after_exactly_one_window() {
         let mut d = detector();
         let hits = run(&mut d, 0, WINDOW_TICKS + 1, |_| true, |_| (1.0, 2.0, 0.3));
@@ -254,9 +280,10 @@ mod tests {
     }
 
     #[test]
-    fn moving_enough_is_not_stuck_and_restarts_the_window() {
+    fn stuck_is_caught_one_window_after_progress_stops() {
         let mut d = detector();
-        // 0.3 m in the first window (0.024 m/s), then still: the first window passes, the second is stuck.
+        // 0.3 m over the first window (0.024 m/s), then still. The trailing 12.5 s hold < 0.2 m from t ≈ 16.67 s
+        // (tick 833); VLN-PE's tumbling windows would only see it at 25 s.
         let pose = |k: u64| {
             (
                 0.3 * (k.min(WINDOW_TICKS) as f64 / WINDOW_TICKS as f64),
@@ -266,8 +293,26 @@ mod tests {
         };
         let hits = run(&mut d, 0, 2 * WINDOW_TICKS + 1, |_| true, pose);
         assert_eq!(hits.len(), 1);
-        assert_eq!(hits[0].0, 2 * WINDOW_TICKS);
-        assert_relative_eq!(hits[0].1.displacement_m, 0.0, epsilon = 1e-12);
+        assert!(
+            (830..=840).contains(&hits[0].0),
+            "caught at tick {}",
+            hits[0].0
+        );
+        assert!(hits[0].1.displacement_m < 0.2);
+        assert!(
+            hits[0].1.window_s >= 12.5 - 1e-9 && hits[0].1.window_s < 12.5 + CHECKPOINT_S + 0.02
+        );
+    }
+
+    #[test]
+    fn a_robot_that_walks_into_a_wall_after_two_seconds_is_stuck_before_fifteen() {
+        let mut d = detector();
+        // 0.5 m/s for 2 s (1 m), then pressed against the wall.
+        let pose = |k: u64| (0.5 * (k as f64 * DT).min(2.0), 0.0, 0.0);
+        let hits = run(&mut d, 0, 15 * 50, |_| true, pose);
+        assert_eq!(hits.len(), 1);
+        let t = hits[0].1.time_s;
+        assert!(t > 14.0 && t < 15.0, "stuck at {t} s");
     }
 
     #[test]

@@ -114,7 +114,8 @@ impl Segment {
         }
         // SAFETY: in bounds (checked above), aligned (regions are 64-byte aligned), and the mapping outlives
         // the array because the array's base object is the Segment itself.
-        let view = unsafe { ArrayViewMut1::from_shape_ptr(len, self.region_ptr(region) as *mut f64) };
+        let view =
+            unsafe { ArrayViewMut1::from_shape_ptr(len, self.region_ptr(region) as *mut f64) };
         Ok(unsafe { PyArray1::borrow_from_array(&view, slf.clone().into_any()) })
     }
 
@@ -130,7 +131,11 @@ impl Segment {
 
     fn read_command_header(&self) -> CommandHeader {
         // SAFETY: as above; Rust owns the command regions until it notifies, and it has.
-        unsafe { std::ptr::read_volatile(self.region_ptr(self.header.layout.command_header) as *const CommandHeader) }
+        unsafe {
+            std::ptr::read_volatile(
+                self.region_ptr(self.header.layout.command_header) as *const CommandHeader
+            )
+        }
     }
 
     fn wait_command(&mut self, py: Python<'_>) -> PyResult<()> {
@@ -142,7 +147,9 @@ impl Segment {
             // SAFETY: same pointer as `self.control()`; the mapping lives while `self` is borrowed.
             let control = unsafe { &*(control_addr as *const Control) };
             loop {
-                if let Some(seq) = signal::wait_change(&control.command, last, strategy, LIVENESS_SLICE) {
+                if let Some(seq) =
+                    signal::wait_change(&control.command, last, strategy, LIVENESS_SLICE)
+                {
                     return Ok(seq);
                 }
                 // SAFETY: getppid has no preconditions.
@@ -163,14 +170,25 @@ impl Segment {
     }
 }
 
-fn array_ptr<'py>(name: &str, array: &Bound<'py, PyAny>, writable: bool) -> PyResult<(*mut f64, usize)> {
+fn array_ptr<'py>(
+    name: &str,
+    array: &Bound<'py, PyAny>,
+    writable: bool,
+) -> PyResult<(*mut f64, usize)> {
     let array = array
         .cast::<PyArrayDyn<f64>>()
         .map_err(|_| PyValueError::new_err(format!("`{name}` must be a float64 numpy array")))?;
     if !array.is_c_contiguous() {
-        return Err(PyValueError::new_err(format!("`{name}` must be C-contiguous")));
+        return Err(PyValueError::new_err(format!(
+            "`{name}` must be C-contiguous"
+        )));
     }
-    if writable && !array.getattr("flags")?.getattr("writeable")?.extract::<bool>()? {
+    if writable
+        && !array
+            .getattr("flags")?
+            .getattr("writeable")?
+            .extract::<bool>()?
+    {
         return Err(PyValueError::new_err(format!("`{name}` must be writable")));
     }
     Ok((array.data(), array.len()))
@@ -190,7 +208,8 @@ impl Segment {
     #[staticmethod]
     #[pyo3(signature = (name, parent_pid))]
     fn attach(name: &str, parent_pid: i32) -> PyResult<Self> {
-        let c_name = CString::new(name).map_err(|_| PyValueError::new_err("segment name contains NUL"))?;
+        let c_name =
+            CString::new(name).map_err(|_| PyValueError::new_err("segment name contains NUL"))?;
         // SAFETY: plain libc calls on a NUL-terminated name; every result is checked.
         let fd = unsafe { libc::shm_open(c_name.as_ptr(), libc::O_RDWR, 0) };
         if fd < 0 {
@@ -201,7 +220,11 @@ impl Segment {
         }
         let mut stat: libc::stat = unsafe { std::mem::zeroed() };
         // SAFETY: fd is open; stat is a valid out pointer.
-        let size = if unsafe { libc::fstat(fd, &mut stat) } == 0 { stat.st_size as usize } else { 0 };
+        let size = if unsafe { libc::fstat(fd, &mut stat) } == 0 {
+            stat.st_size as usize
+        } else {
+            0
+        };
         if size < std::mem::size_of::<Header>() {
             unsafe { libc::close(fd) };
             return Err(PyValueError::new_err(format!(
@@ -211,7 +234,14 @@ impl Segment {
         }
         // SAFETY: mapping `size` bytes of an open shm fd, shared and read-write.
         let ptr = unsafe {
-            libc::mmap(std::ptr::null_mut(), size, libc::PROT_READ | libc::PROT_WRITE, libc::MAP_SHARED, fd, 0)
+            libc::mmap(
+                std::ptr::null_mut(),
+                size,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_SHARED,
+                fd,
+                0,
+            )
         };
         unsafe { libc::close(fd) };
         if ptr == libc::MAP_FAILED {
@@ -220,13 +250,16 @@ impl Segment {
                 std::io::Error::last_os_error()
             )));
         }
-        let mapping = Mapping { ptr: ptr.cast(), len: size };
+        let mapping = Mapping {
+            ptr: ptr.cast(),
+            len: size,
+        };
         // SAFETY: the mapping holds at least a Header; read it by value (unaligned read is not needed as mmap is
         // page aligned).
         let header = unsafe { std::ptr::read(mapping.ptr as *const Header) };
-        header
-            .validate(size as u64)
-            .map_err(|problem| PyValueError::new_err(format!("segment {name} refused: {problem}")))?;
+        header.validate(size as u64).map_err(|problem| {
+            PyValueError::new_err(format!("segment {name} refused: {problem}"))
+        })?;
         Ok(Segment {
             mapping,
             header,
@@ -264,7 +297,8 @@ impl Segment {
             return Err(PyValueError::new_err("launch length exceeds its region"));
         }
         let bytes = &self.bytes_mut(region)[..len];
-        String::from_utf8(bytes.to_vec()).map_err(|_| PyValueError::new_err("launch request is not UTF-8"))
+        String::from_utf8(bytes.to_vec())
+            .map_err(|_| PyValueError::new_err("launch request is not UTF-8"))
     }
 
     /// Capacities as a dict (max_nq, max_nv, …).
@@ -275,7 +309,9 @@ impl Segment {
     /// Records the sim's pid and lifecycle status (see `STATUS_*`).
     fn set_status(&self, status: u32) {
         let lifecycle = &self.control().lifecycle;
-        lifecycle.sim_pid.store(std::process::id(), Ordering::Release);
+        lifecycle
+            .sim_pid
+            .store(std::process::id(), Ordering::Release);
         lifecycle.sim_status.store(status, Ordering::Release);
     }
 
@@ -286,7 +322,10 @@ impl Segment {
             return Err(region_error("handshake", text.len(), region.size));
         }
         self.bytes_mut(region)[..text.len()].copy_from_slice(text.as_bytes());
-        self.control().lifecycle.handshake_len.store(text.len() as u32, Ordering::Release);
+        self.control()
+            .lifecycle
+            .handshake_len
+            .store(text.len() as u32, Ordering::Release);
         Ok(())
     }
 
@@ -301,7 +340,9 @@ impl Segment {
         self.bytes_mut(region)[..len].copy_from_slice(&bytes[..len]);
         let lifecycle = &self.control().lifecycle;
         lifecycle.error_len.store(len as u32, Ordering::Release);
-        lifecycle.sim_status.store(layout::sim_status::FAILED, Ordering::Release);
+        lifecycle
+            .sim_status
+            .store(layout::sim_status::FAILED, Ordering::Release);
     }
 
     /// Zero-copy views of the state regions sized for the loaded model.
@@ -320,19 +361,35 @@ impl Segment {
         let dict = PyDict::new(py);
         dict.set_item("qpos", this.f64_view(slf, "qpos", l.qpos, nq)?)?;
         dict.set_item("qvel", this.f64_view(slf, "qvel", l.qvel, nv)?)?;
-        dict.set_item("qfrc_bias", this.f64_view(slf, "qfrc_bias", l.qfrc_bias, nv)?)?;
-        dict.set_item("actuator_force", this.f64_view(slf, "actuator_force", l.actuator_force, nu)?)?;
-        dict.set_item("sensordata", this.f64_view(slf, "sensordata", l.sensordata, nsensordata)?)?;
+        dict.set_item(
+            "qfrc_bias",
+            this.f64_view(slf, "qfrc_bias", l.qfrc_bias, nv)?,
+        )?;
+        dict.set_item(
+            "actuator_force",
+            this.f64_view(slf, "actuator_force", l.actuator_force, nu)?,
+        )?;
+        dict.set_item(
+            "sensordata",
+            this.f64_view(slf, "sensordata", l.sensordata, nsensordata)?,
+        )?;
         let xpos = this.f64_view(slf, "xpos", l.xpos, nbody * 3)?;
         dict.set_item("xpos", xpos.reshape([nbody, 3])?)?;
         let xquat = this.f64_view(slf, "xquat", l.xquat, nbody * 4)?;
         dict.set_item("xquat", xquat.reshape([nbody, 4])?)?;
         if njacobian * 3 * nv * 8 > l.body_jacobian.size as usize {
-            return Err(region_error("body_jacobian", njacobian * 3 * nv * 8, l.body_jacobian.size));
+            return Err(region_error(
+                "body_jacobian",
+                njacobian * 3 * nv * 8,
+                l.body_jacobian.size,
+            ));
         }
         // SAFETY: in bounds (checked above); packed (njacobian, 3, nv), C-contiguous.
         let jac = unsafe {
-            ArrayViewMut3::from_shape_ptr((njacobian, 3, nv), this.region_ptr(l.body_jacobian) as *mut f64)
+            ArrayViewMut3::from_shape_ptr(
+                (njacobian, 3, nv),
+                this.region_ptr(l.body_jacobian) as *mut f64,
+            )
         };
         dict.set_item("body_jacobian", unsafe {
             PyArray3::borrow_from_array(&jac, slf.clone().into_any())
@@ -347,7 +404,10 @@ impl Segment {
         let l = this.header.layout;
         let dict = PyDict::new(py);
         dict.set_item("q_target", this.f64_view(slf, "q_target", l.q_target, nu)?)?;
-        dict.set_item("dq_target", this.f64_view(slf, "dq_target", l.dq_target, nu)?)?;
+        dict.set_item(
+            "dq_target",
+            this.f64_view(slf, "dq_target", l.dq_target, nu)?,
+        )?;
         dict.set_item("kp", this.f64_view(slf, "kp", l.kp, nu)?)?;
         dict.set_item("kd", this.f64_view(slf, "kd", l.kd, nu)?)?;
         dict.set_item("tau_ff", this.f64_view(slf, "tau_ff", l.tau_ff, nu)?)?;
@@ -355,9 +415,14 @@ impl Segment {
     }
 
     /// Zero-copy views of the image regions: rgb (h, w, 3) uint8 and depth (h, w) float32.
-    fn image_views<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    fn image_views<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let this = slf.borrow();
-        let (w, h) = (this.header.capacity.image_width as usize, this.header.capacity.image_height as usize);
+        let (w, h) = (
+            this.header.capacity.image_width as usize,
+            this.header.capacity.image_height as usize,
+        );
         if w == 0 || h == 0 {
             return Err(PyValueError::new_err(
                 "this segment has no image regions (the launch asked for no camera)",
@@ -366,7 +431,8 @@ impl Segment {
         let l = this.header.layout;
         // SAFETY: regions were sized for exactly w·h pixels by the layout.
         let rgb = unsafe { ArrayViewMut3::from_shape_ptr((h, w, 3), this.region_ptr(l.rgb)) };
-        let depth = unsafe { ArrayViewMut2::from_shape_ptr((h, w), this.region_ptr(l.depth) as *mut f32) };
+        let depth =
+            unsafe { ArrayViewMut2::from_shape_ptr((h, w), this.region_ptr(l.depth) as *mut f32) };
         let rgb = unsafe { PyArray3::borrow_from_array(&rgb, slf.clone().into_any()) };
         let depth = unsafe { PyArray2::borrow_from_array(&depth, slf.clone().into_any()) };
         Ok((rgb.into_any(), depth.into_any()))
@@ -388,13 +454,14 @@ impl Segment {
         biasprm: Bound<'_, PyAny>,
     ) -> PyResult<()> {
         let l = self.header.layout;
-        let src = |name: &str, a: &Bound<'_, PyAny>, region: Region| -> PyResult<(*const f64, usize)> {
-            let (ptr, len) = array_ptr(name, a, false)?;
-            if (len * 8) as u64 > region.size {
-                return Err(region_error(name, len * 8, region.size));
-            }
-            Ok((ptr as *const f64, len))
-        };
+        let src =
+            |name: &str, a: &Bound<'_, PyAny>, region: Region| -> PyResult<(*const f64, usize)> {
+                let (ptr, len) = array_ptr(name, a, false)?;
+                if (len * 8) as u64 > region.size {
+                    return Err(region_error(name, len * 8, region.size));
+                }
+                Ok((ptr as *const f64, len))
+            };
         let nu = array_ptr("ctrl", &ctrl, true)?;
         if (nu.1 * 8) as u64 > l.q_target.size {
             return Err(region_error("ctrl", nu.1 * 8, l.q_target.size));
@@ -402,7 +469,9 @@ impl Segment {
         let bias = array_ptr("actuator_biasprm", &biasprm, true)?;
         let stride = if nu.1 == 0 { 0 } else { bias.1 / nu.1 };
         if nu.1 > 0 && (stride < 3 || stride * nu.1 != bias.1) {
-            return Err(PyValueError::new_err("actuator_biasprm must have shape (nu, k) with k >= 3"));
+            return Err(PyValueError::new_err(
+                "actuator_biasprm must have shape (nu, k) with k >= 3",
+            ));
         }
         self.bound = Some(BoundArrays {
             qpos: src("qpos", &qpos, l.qpos)?,
@@ -460,7 +529,20 @@ impl Segment {
             copy_into(at(l.xpos), l.xpos, bound.xpos);
             copy_into(at(l.xquat), l.xquat, bound.xquat);
         }
-        let (tick, time, sim_busy_s, nq, nv, nu, nbody, nsensordata, njacobian, ncon, warnings, image_tick) = state;
+        let (
+            tick,
+            time,
+            sim_busy_s,
+            nq,
+            nv,
+            nu,
+            nbody,
+            nsensordata,
+            njacobian,
+            ncon,
+            warnings,
+            image_tick,
+        ) = state;
         self.write_state_header(StateHeader {
             tick,
             time,
@@ -488,8 +570,16 @@ impl Segment {
         // SAFETY: command regions hold max_nu ≥ n f64 (checked in bind); the policy process finished writing
         // them before it notified; ctrl/biasprm are live, writable MuJoCo arrays of the bound sizes.
         unsafe {
-            let read = |r: Region| std::slice::from_raw_parts(base.add(r.offset as usize) as *const f64, n);
-            let (q, dq, kp, kd, ff) = (read(l.q_target), read(l.dq_target), read(l.kp), read(l.kd), read(l.tau_ff));
+            let read = |r: Region| {
+                std::slice::from_raw_parts(base.add(r.offset as usize) as *const f64, n)
+            };
+            let (q, dq, kp, kd, ff) = (
+                read(l.q_target),
+                read(l.dq_target),
+                read(l.kp),
+                read(l.kd),
+                read(l.tau_ff),
+            );
             let ctrl = std::slice::from_raw_parts_mut(bound.ctrl.0, n);
             let bias = std::slice::from_raw_parts_mut(bound.biasprm.0, bound.biasprm.1);
             for i in 0..n {
@@ -530,7 +620,11 @@ fn capacity_dict<'py>(py: Python<'py>, c: &layout::Capacity) -> PyResult<Bound<'
 /// the Rust binary's `gaitgap layout --json` by the tests.
 #[pyfunction]
 #[pyo3(signature = (image_width=0, image_height=0))]
-fn layout_report(py: Python<'_>, image_width: u32, image_height: u32) -> PyResult<Bound<'_, PyDict>> {
+fn layout_report(
+    py: Python<'_>,
+    image_width: u32,
+    image_height: u32,
+) -> PyResult<Bound<'_, PyDict>> {
     let capacity = layout::Capacity {
         image_width,
         image_height,
@@ -566,7 +660,10 @@ fn gaitgap_bridge(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("QUIT", layout::command_flags::QUIT)?;
     m.add("RESET_HOME", layout::command_flags::RESET_HOME)?;
     m.add("SET_BASE_POSE", layout::command_flags::SET_BASE_POSE)?;
-    m.add("ADD_BASE_VELOCITY", layout::command_flags::ADD_BASE_VELOCITY)?;
+    m.add(
+        "ADD_BASE_VELOCITY",
+        layout::command_flags::ADD_BASE_VELOCITY,
+    )?;
     m.add("RENDER", layout::command_flags::RENDER)?;
     m.add("SET_FRICTION", layout::command_flags::SET_FRICTION)?;
     Ok(())

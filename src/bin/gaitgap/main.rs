@@ -3,6 +3,7 @@
 mod bench;
 mod layout;
 mod stand;
+mod walk;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use gaitgap::bridge::WaitStrategy;
@@ -20,6 +21,10 @@ struct Cli {
 enum Command {
     /// Hold the home pose with joint PD through the bridge; report base-height drift and speed.
     Stand(stand::StandArgs),
+    /// Walk with a velocity command: distance, yaw, tracking error, fall/stuck outcome, real-time factor.
+    Walk(walk::WalkArgs),
+    /// Execute discrete VLN actions (F, L, R, S) closed-loop, VLN-PE-style or by teleport.
+    Act(walk::ActArgs),
     /// The main job on the built-in data (for now: stand on both robots).
     Demo(stand::DemoArgs),
     /// Benchmarks.
@@ -63,6 +68,8 @@ fn main() {
     let result = match cli.command {
         Command::Stand(args) => stand::run(&args),
         Command::Demo(args) => stand::demo(&args),
+        Command::Walk(args) => walk::walk(&args),
+        Command::Act(args) => walk::act(&args),
         Command::Bench { which } => bench::run(&which),
         Command::Layout(args) => layout::run(&args),
     };

@@ -34,7 +34,12 @@ pub enum Leg {
 
 impl Leg {
     /// All legs; `Leg::ALL[leg.index()] == leg`.
-    pub const ALL: [Leg; 4] = [Leg::FrontRight, Leg::FrontLeft, Leg::RearRight, Leg::RearLeft];
+    pub const ALL: [Leg; 4] = [
+        Leg::FrontRight,
+        Leg::FrontLeft,
+        Leg::RearRight,
+        Leg::RearLeft,
+    ];
 
     /// Position in [`Leg::ALL`] (for per-leg arrays).
     pub fn index(self) -> usize {

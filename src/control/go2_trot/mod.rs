@@ -26,7 +26,9 @@ pub mod leg_kinematics;
 pub mod swing_trajectory;
 
 pub use base_reference::BaseReference;
-pub use config::{BaseConfig, GainsConfig, GaitConfig, Go2TrotConfig, PlacementConfig, SwingConfig};
+pub use config::{
+    BaseConfig, GainsConfig, GaitConfig, Go2TrotConfig, PlacementConfig, SwingConfig,
+};
 pub use controller::Go2Trot;
 pub use error::Go2TrotError;
 pub use foot_placement::RaibertPlacement;

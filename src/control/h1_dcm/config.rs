@@ -1,0 +1,228 @@
+//! Configuration of the H1 DCM stepping controller (`robots/h1/dcm.toml`). Every field has a default, so an
+//! empty file is the reference configuration; unknown keys are refused.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::error::ControlError;
+use super::leg_kinematics::LegGeometry;
+
+/// PD target and gains of one upper-body joint.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct UpperBodyJoint {
+    /// Target angle [rad].
+    pub q: f64,
+    /// Stiffness [N·m/rad].
+    pub kp: f64,
+    /// Damping [N·m·s/rad].
+    pub kd: f64,
+}
+
+/// H1 DCM controller settings. Units SI; defaults in each field's doc.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct H1DcmConfig {
+    /// Physics steps per control tick this controller is tuned for; `Session` callers should use it
+    /// (default: 2, i.e. 250 Hz control on the 2 ms physics step).
+    pub decimation: u32,
+    /// Single-support duration; support switches on time, without contact sensing [s] (default: 0.4).
+    pub step_time: f64,
+    /// Lateral distance between the feet of the periodic gait [m] (default: 0.22).
+    pub step_width: f64,
+    /// Apex height of the swing ankle above the stance ankle [m] (default: 0.07).
+    pub step_height: f64,
+    /// Pelvis origin above the stance ankle axis, held constant; the pelvis is kept level [m] (default: 0.885).
+    pub pelvis_height: f64,
+    /// Ankle axis above the sole, used to measure the COM height above the ground for ω [m] (default: 0.07).
+    pub ankle_height: f64,
+    /// Centre-of-pressure reference ahead of the ankle; trims the sagittal COM bias [m] (default: 0.035).
+    pub cop_offset: f64,
+    /// Raibert trim: foothold shift per unit of COM-velocity error [s] (default: 0.1).
+    pub raibert_gain: f64,
+    /// Integral trim: foothold shift per metre of accumulated drift ∫(v − v*) dt; removes the steady velocity
+    /// bias of the CoP model [m/m] (default: 0.0, off: its lateral part destabilises push recovery).
+    pub integral_gain: f64,
+    /// Bound on each heading-frame component of the accumulated drift (anti-windup) [m] (default: 0.3).
+    pub max_drift: f64,
+    /// Largest horizontal distance from the stance ankle to a foothold [m] (default: 0.6).
+    pub max_step_reach: f64,
+    /// Smallest lateral distance (in the heading frame) from the stance ankle to a foothold on the swing foot's
+    /// own side, so the feet never cross or touch [m] (default: 0.12).
+    pub min_step_width: f64,
+    /// Linear command acceleration limit [m/s²] (default: 0.5).
+    pub accel_limit: f64,
+    /// Yaw-rate command acceleration limit [rad/s²] (default: 2.0).
+    pub yaw_accel_limit: f64,
+    /// Largest hip-yaw angle the IK may use [rad] (default: 0.4).
+    pub max_hip_yaw: f64,
+    /// Double-support settle after `reset`: lowers the pelvis to `pelvis_height` and shifts the COM over the
+    /// first stance (right) foot before the first step [s] (default: 1.0).
+    pub settle_time: f64,
+    /// Leg joint stiffness, all five joints [N·m/rad] (default: 800).
+    pub leg_kp: f64,
+    /// Leg joint damping [N·m·s/rad] (default: 20).
+    pub leg_kd: f64,
+    /// Add MuJoCo's bias torque (gravity, Coriolis) as feed-forward on every joint (default: true).
+    pub gravity_feedforward: bool,
+    /// Add the stance-contact feed-forward −Jᵀ(0, 0, M g), split evenly in double support (default: true).
+    pub contact_feedforward: bool,
+    /// Where the single-support contact feed-forward force acts, ahead of the stance ankle along the foot [m]
+    /// (default: 0.0, at the ankle).
+    pub stance_load_ahead: f64,
+    /// Leg link offsets (default: H1, `robots.md` §1.1).
+    pub leg: LegGeometry,
+    /// Upper-body PD by joint name; every non-leg actuated joint must appear (default: torso 0 at 400/10; arms
+    /// shoulder pitch 0, roll ±0.2, yaw 0, elbow 1.14 at 100/3).
+    pub upper_body: BTreeMap<String, UpperBodyJoint>,
+}
+
+impl Default for H1DcmConfig {
+    fn default() -> Self {
+        let mut upper_body = BTreeMap::new();
+        let joint = |q, kp, kd| UpperBodyJoint { q, kp, kd };
+        upper_body.insert("torso".to_string(), joint(0.0, 400.0, 10.0));
+        for (side, sign) in [("left", 1.0), ("right", -1.0)] {
+            upper_body.insert(format!("{side}_shoulder_pitch"), joint(0.0, 100.0, 3.0));
+            upper_body.insert(
+                format!("{side}_shoulder_roll"),
+                joint(sign * 0.2, 100.0, 3.0),
+            );
+            upper_body.insert(format!("{side}_shoulder_yaw"), joint(0.0, 100.0, 3.0));
+            upper_body.insert(format!("{side}_elbow"), joint(1.14, 100.0, 3.0));
+        }
+        H1DcmConfig {
+            decimation: 2,
+            step_time: 0.4,
+            step_width: 0.22,
+            step_height: 0.07,
+            pelvis_height: 0.885,
+            ankle_height: 0.07,
+            cop_offset: 0.035,
+            raibert_gain: 0.1,
+            integral_gain: 0.0,
+            max_drift: 0.3,
+            max_step_reach: 0.6,
+            min_step_width: 0.12,
+            accel_limit: 0.5,
+            yaw_accel_limit: 2.0,
+            max_hip_yaw: 0.4,
+            settle_time: 1.0,
+            leg_kp: 800.0,
+            leg_kd: 20.0,
+            gravity_feedforward: true,
+            contact_feedforward: true,
+            stance_load_ahead: 0.0,
+            leg: LegGeometry::default(),
+            upper_body,
+        }
+    }
+}
+
+impl H1DcmConfig {
+    /// Reads and validates a TOML file.
+    pub fn load(path: &Path) -> Result<H1DcmConfig, ControlError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ControlError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let config: H1DcmConfig = toml::from_str(&text).map_err(|source| ControlError::Parse {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks the invariants the controller relies on.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let positive: [(&'static str, f64); 11] = [
+            ("step_time", self.step_time),
+            ("step_width", self.step_width),
+            ("pelvis_height", self.pelvis_height),
+            ("ankle_height", self.ankle_height),
+            ("max_step_reach", self.max_step_reach),
+            ("accel_limit", self.accel_limit),
+            ("yaw_accel_limit", self.yaw_accel_limit),
+            ("settle_time", self.settle_time),
+            ("leg_kp", self.leg_kp),
+            ("leg.thigh_length", self.leg.thigh_length),
+            ("leg.shank_length", self.leg.shank_length),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ControlError::InvalidConfig {
+                    field,
+                    value,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        let non_negative: [(&'static str, f64); 8] = [
+            ("step_height", self.step_height),
+            ("raibert_gain", self.raibert_gain),
+            ("integral_gain", self.integral_gain),
+            ("max_drift", self.max_drift),
+            ("min_step_width", self.min_step_width),
+            ("max_hip_yaw", self.max_hip_yaw),
+            ("leg_kd", self.leg_kd),
+            ("decimation", f64::from(self.decimation) - 1.0),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ControlError::InvalidConfig {
+                    field,
+                    value,
+                    reason: "must be finite and >= 0 (decimation >= 1)",
+                });
+            }
+        }
+        if self.pelvis_height - self.leg.hip_yaw_in_pelvis[2].abs()
+            >= self.leg.thigh_length + self.leg.shank_length
+        {
+            return Err(ControlError::InvalidConfig {
+                field: "pelvis_height",
+                value: self.pelvis_height,
+                reason: "leg cannot reach: must be below hip depth + thigh + shank",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_toml_is_the_default() -> Result<(), toml::de::Error> {
+        let config: H1DcmConfig = toml::from_str("")?;
+        assert_eq!(config, H1DcmConfig::default());
+        Ok(())
+    }
+
+    #[test]
+    fn shipped_file_loads_and_equals_the_default() -> Result<(), ControlError> {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/h1/dcm.toml");
+        assert_eq!(H1DcmConfig::load(&path)?, H1DcmConfig::default());
+        Ok(())
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_refused() {
+        assert!(toml::from_str::<H1DcmConfig>("step_tme = 0.4").is_err());
+        let config = H1DcmConfig {
+            step_time: 0.0,
+            ..H1DcmConfig::default()
+        };
+        assert!(matches!(
+            config.validate(),
+            Err(ControlError::InvalidConfig {
+                field: "step_time",
+                ..
+            })
+        ));
+    }
+}

@@ -1,0 +1,250 @@
+//! A robot walking in a scene: the session, its gait controller, the action executor and the fall/stuck
+//! monitor, advanced together one control tick at a time. Falls and stuck events come from the physics and
+//! are checked on every tick, never only at action boundaries.
+
+use std::time::Instant;
+
+use nalgebra::{Point3, UnitQuaternion};
+use serde::Serialize;
+
+use crate::control::gait::{GaitConfig, GaitError};
+use crate::control::{
+    ActionExecutor, ActionOutcome, ActionSizes, DiscreteAction, ExecutionMode, ExecutorConfig,
+    ExecutorStep, Locomotion, Pose2, VelocityCommand,
+};
+use crate::paths::ProjectPaths;
+use crate::robot::{JointCommand, RobotConfig, RobotError, RobotState};
+use crate::safety::{SafetyConfig, SafetyError, SafetyMonitor, Termination};
+use crate::session::{Session, SessionError, SessionOptions};
+
+/// A walker failure (not a fall or stuck event: those are outcomes, reported as [`Termination`]).
+#[derive(Debug, thiserror::Error)]
+pub enum WalkerError {
+    /// The sim, bridge or robot binding failed.
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// The gait controller could not be configured.
+    #[error(transparent)]
+    Gait(#[from] GaitError),
+    /// The safety configuration is invalid.
+    #[error(transparent)]
+    Safety(#[from] SafetyError),
+    /// The robot configuration is invalid.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+}
+
+/// How to start a walker.
+#[derive(Clone, Debug)]
+pub struct WalkerOptions {
+    /// Robot, scene, start pose, wait strategy. Its decimation is replaced by the gait's.
+    pub session: SessionOptions,
+    /// Action execution (mode, sizes, gains).
+    pub executor: ExecutorConfig,
+    /// Fall and stuck rules; `None` = the robot's defaults (VLN-PE's).
+    pub safety: Option<SafetyConfig>,
+    /// Zero-velocity standing (stepping in place for H1) before anything is commanded [s] (default 0.5: VLN-PE's
+    /// warm-up of 100 physics steps at 200 Hz).
+    pub warmup_s: f64,
+}
+
+impl WalkerOptions {
+    /// Defaults for `robot`.
+    pub fn new(robot: &str) -> WalkerOptions {
+        WalkerOptions {
+            session: SessionOptions::new(robot),
+            executor: ExecutorConfig::default(),
+            safety: None,
+            warmup_s: 0.5,
+        }
+    }
+}
+
+/// The result of one discrete action.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ActionRun {
+    /// How the action itself ended (None if the episode terminated first).
+    pub outcome: Option<ActionOutcome>,
+    /// Fall or stuck during the action.
+    pub termination: Option<Termination>,
+}
+
+/// A walking robot.
+pub struct Walker {
+    session: Session,
+    gait: Box<dyn Locomotion>,
+    executor: ActionExecutor,
+    safety: SafetyMonitor,
+    command: JointCommand,
+    home_base_height: f64,
+    /// Base position at every control tick (the VLN-PE TL path).
+    trajectory: Vec<Point3<f64>>,
+    termination: Option<Termination>,
+    started: Instant,
+}
+
+impl std::fmt::Debug for Walker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Walker")
+            .field("robot", &self.session.robot.config.name)
+            .field("gait", &self.gait.name())
+            .field("time", &self.session.state().time)
+            .finish()
+    }
+}
+
+impl Walker {
+    /// Starts the sim, binds the gait and stands for the warm-up.
+    pub fn start(paths: &ProjectPaths, options: &WalkerOptions) -> Result<Walker, WalkerError> {
+        let robot_config = RobotConfig::load_named(&paths.robots_dir(), &options.session.robot)?;
+        let gait_config = GaitConfig::load_for(&robot_config)?;
+        let mut session_options = options.session.clone();
+        session_options.decimation = gait_config.decimation();
+        let session = Session::start(paths, &session_options)?;
+        let gait = gait_config.build(&session.robot)?;
+        let safety_config = match options.safety.clone() {
+            Some(config) => config,
+            None => SafetyConfig::for_robot(&session.robot.config.name)?,
+        };
+        let (_, home_base_height) = session.robot.home()?;
+        let command = session.robot.new_command();
+        let mut walker = Walker {
+            session,
+            gait,
+            executor: ActionExecutor::new(options.executor),
+            safety: SafetyMonitor::new(safety_config)?,
+            command,
+            home_base_height,
+            trajectory: Vec::new(),
+            termination: None,
+            started: Instant::now(),
+        };
+        walker.gait.reset(walker.session.state());
+        let warmup_ticks = (options.warmup_s / walker.session.control_dt()).round() as u64;
+        for _ in 0..warmup_ticks {
+            walker.tick(VelocityCommand::ZERO, false)?;
+        }
+        walker.executor.reset(walker.session.state());
+        walker.safety.reset();
+        walker.trajectory.clear();
+        walker
+            .trajectory
+            .push(Point3::from(walker.session.state().base_pos()));
+        walker.started = Instant::now();
+        Ok(walker)
+    }
+
+    /// The latest state.
+    pub fn state(&self) -> &RobotState {
+        self.session.state()
+    }
+
+    /// The session (robot, maps, sim).
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// Mutable session access for physical perturbations (push, friction).
+    pub fn session_mut(&mut self) -> &mut Session {
+        &mut self.session
+    }
+
+    /// The gait controller's name.
+    pub fn gait_name(&self) -> &'static str {
+        self.gait.name()
+    }
+
+    /// The execution mode.
+    pub fn mode(&self) -> ExecutionMode {
+        self.executor.config().mode
+    }
+
+    /// Sizes of FORWARD and TURN.
+    pub fn action_sizes(&self) -> ActionSizes {
+        self.executor.config().sizes
+    }
+
+    /// The executor's current goal pose.
+    pub fn goal(&self) -> Pose2 {
+        self.executor.goal()
+    }
+
+    /// Base positions, one per control tick since the warm-up.
+    pub fn trajectory(&self) -> &[Point3<f64>] {
+        &self.trajectory
+    }
+
+    /// The first fall or stuck event, if any.
+    pub fn termination(&self) -> Option<&Termination> {
+        self.termination.as_ref()
+    }
+
+    /// Wall time since the warm-up ended [s].
+    pub fn wall_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// One control tick: gait update for `velocity`, physics, then the fall/stuck check. Returns the first
+    /// termination (and keeps returning it).
+    pub fn tick(
+        &mut self,
+        velocity: VelocityCommand,
+        motion_commanded: bool,
+    ) -> Result<Option<Termination>, WalkerError> {
+        let dt = self.session.control_dt();
+        self.gait
+            .update(self.session.state(), velocity, dt, &mut self.command);
+        let state = self.session.step(&self.command)?;
+        self.trajectory.push(Point3::from(state.base_pos()));
+        if self.termination.is_none() {
+            self.termination = self.safety.check(state, motion_commanded);
+        }
+        Ok(self.termination.clone())
+    }
+
+    /// Puts the base exactly at `pose` (flash embodiment): joints at home, level, velocities zeroed.
+    fn teleport(&mut self, pose: Pose2) -> Result<(), WalkerError> {
+        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, pose.yaw);
+        let base = [pose.x, pose.y, self.home_base_height, q.w, q.i, q.j, q.k];
+        let state = self.session.teleport(base, &self.command)?;
+        self.trajectory.push(Point3::from(state.base_pos()));
+        self.gait.reset(self.session.state());
+        Ok(())
+    }
+
+    /// Executes one discrete action to its end (or until a fall or stuck event).
+    pub fn act(&mut self, action: DiscreteAction) -> Result<ActionRun, WalkerError> {
+        if let Some(termination) = self.termination.clone() {
+            return Ok(ActionRun {
+                outcome: None,
+                termination: Some(termination),
+            });
+        }
+        let mut step = self.executor.begin(action, self.session.state());
+        loop {
+            match step {
+                ExecutorStep::Done(outcome) => {
+                    return Ok(ActionRun {
+                        outcome: Some(outcome),
+                        termination: None,
+                    })
+                }
+                ExecutorStep::Teleport(pose) => self.teleport(pose)?,
+                ExecutorStep::Drive(velocity) => {
+                    if let Some(termination) = self.tick(velocity, true)? {
+                        return Ok(ActionRun {
+                            outcome: None,
+                            termination: Some(termination),
+                        });
+                    }
+                }
+            }
+            step = self.executor.tick(self.session.state());
+        }
+    }
+
+    /// Stops the sim in order.
+    pub fn close(self) -> Result<(), WalkerError> {
+        Ok(self.session.close()?)
+    }
+}
