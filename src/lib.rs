@@ -5,10 +5,16 @@
 
 pub mod bridge;
 pub mod control;
+pub mod episodegen;
+pub mod episodes;
+pub mod eval;
 pub mod math;
+pub mod metrics;
+pub mod nav;
 pub mod paths;
+pub mod policy;
 pub mod robot;
+pub mod safety;
+pub mod scenegen;
 pub mod session;
 pub mod walker;
-pub mod metrics;
-pub mod safety;

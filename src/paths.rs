@@ -1,6 +1,7 @@
 //! Where the project's files are: robots, scenes, the Python environment and the sim package.
 //!
-//! The root is `$GAITGAP_HOME` if set, else the source checkout this binary was built from. The interpreter is
+//! The root is `$GAITGAP_HOME` if set, else the checkout the running binary sits in (the first ancestor of the
+//! executable holding `robots/` and `python_bridge/`), else the checkout it was built from. The interpreter is
 //! `$GAITGAP_PYTHON` if set, else `<root>/.venv/bin/python` (created by `./gaitgap setup`).
 
 use std::path::{Path, PathBuf};
@@ -14,11 +15,24 @@ pub struct ProjectPaths {
     pub python: PathBuf,
 }
 
+fn is_checkout(dir: &Path) -> bool {
+    dir.join("robots").is_dir() && dir.join("python_bridge").is_dir()
+}
+
+fn checkout_of_executable() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    exe.ancestors()
+        .skip(1)
+        .find(|dir| is_checkout(dir))
+        .map(Path::to_path_buf)
+}
+
 impl ProjectPaths {
     /// Locations from the environment, falling back to the build checkout.
     pub fn discover() -> ProjectPaths {
         let root = std::env::var_os("GAITGAP_HOME")
             .map(PathBuf::from)
+            .or_else(checkout_of_executable)
             .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")));
         let python = std::env::var_os("GAITGAP_PYTHON")
             .map(PathBuf::from)

@@ -43,7 +43,8 @@ pub struct SessionOptions {
     pub base_xy_yaw: [f64; 3],
     /// Physics steps per control tick (default 1: control at the physics rate).
     pub decimation: u32,
-    /// How each side waits for the other (default futex).
+    /// How each side waits for the other (default hybrid: spin 50 µs, then futex — near-spin latency when the two
+    /// processes have a core each, and no livelock when they share one).
     pub wait: WaitStrategy,
     /// Pin the sim process to this CPU (benchmarks).
     pub sim_cpu: Option<usize>,
@@ -59,7 +60,9 @@ impl SessionOptions {
             scene: "flat".to_string(),
             base_xy_yaw: [0.0; 3],
             decimation: 1,
-            wait: WaitStrategy::Futex,
+            wait: WaitStrategy::Hybrid {
+                spin_budget: Duration::from_micros(50),
+            },
             sim_cpu: None,
             echo_sim_stderr: false,
         }
@@ -219,7 +222,11 @@ impl Session {
 
     /// Resets the joints to the `home` keyframe and puts the base exactly at `[x, y, z, qw, qx, qy, qz]` with zero
     /// velocity, without stepping physics (flash embodiment). Returns the state at the new pose.
-    pub fn teleport(&mut self, pose: [f64; 7], command: &JointCommand) -> Result<&RobotState, SessionError> {
+    pub fn teleport(
+        &mut self,
+        pose: [f64; 7],
+        command: &JointCommand,
+    ) -> Result<&RobotState, SessionError> {
         let sim_command = self.link.command_mut();
         sim_command.header.flags |= command_flags::RESET_HOME | command_flags::SET_BASE_POSE;
         sim_command.header.base_pose = pose;

@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::control::gait::{GaitConfig, GaitError};
 use crate::control::{
     ActionExecutor, ActionOutcome, ActionSizes, DiscreteAction, ExecutionMode, ExecutorConfig,
-    ExecutorStep, Locomotion, Pose2, VelocityCommand,
+    ExecutorConfigError, ExecutorStep, Locomotion, Pose2, VelocityCommand,
 };
 use crate::paths::ProjectPaths;
 use crate::robot::{JointCommand, RobotConfig, RobotError, RobotState};
@@ -32,6 +32,9 @@ pub enum WalkerError {
     /// The robot configuration is invalid.
     #[error(transparent)]
     Robot(#[from] RobotError),
+    /// The robot's `actions.toml` is invalid.
+    #[error(transparent)]
+    Executor(#[from] ExecutorConfigError),
 }
 
 /// How to start a walker.
@@ -39,8 +42,10 @@ pub enum WalkerError {
 pub struct WalkerOptions {
     /// Robot, scene, start pose, wait strategy. Its decimation is replaced by the gait's.
     pub session: SessionOptions,
-    /// Action execution (mode, sizes, gains).
-    pub executor: ExecutorConfig,
+    /// How actions are executed (default closed-loop).
+    pub mode: ExecutionMode,
+    /// Action sizes and gains; `None` = the robot's `actions.toml` (or the defaults).
+    pub executor: Option<ExecutorConfig>,
     /// Fall and stuck rules; `None` = the robot's defaults (VLN-PE's).
     pub safety: Option<SafetyConfig>,
     /// Zero-velocity standing (stepping in place for H1) before anything is commanded [s] (default 0.5: VLN-PE's
@@ -53,7 +58,8 @@ impl WalkerOptions {
     pub fn new(robot: &str) -> WalkerOptions {
         WalkerOptions {
             session: SessionOptions::new(robot),
-            executor: ExecutorConfig::default(),
+            mode: ExecutionMode::ClosedLoop,
+            executor: None,
             safety: None,
             warmup_s: 0.5,
         }
@@ -98,6 +104,11 @@ impl Walker {
     pub fn start(paths: &ProjectPaths, options: &WalkerOptions) -> Result<Walker, WalkerError> {
         let robot_config = RobotConfig::load_named(&paths.robots_dir(), &options.session.robot)?;
         let gait_config = GaitConfig::load_for(&robot_config)?;
+        let mut executor_config = match options.executor {
+            Some(config) => config,
+            None => ExecutorConfig::load_for_robot(&robot_config.dir)?,
+        };
+        executor_config.mode = options.mode;
         let mut session_options = options.session.clone();
         session_options.decimation = gait_config.decimation();
         let session = Session::start(paths, &session_options)?;
@@ -111,7 +122,7 @@ impl Walker {
         let mut walker = Walker {
             session,
             gait,
-            executor: ActionExecutor::new(options.executor),
+            executor: ActionExecutor::new(executor_config),
             safety: SafetyMonitor::new(safety_config)?,
             command,
             home_base_height,

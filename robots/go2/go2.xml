@@ -39,7 +39,7 @@
       <default class="collision">
         <geom group="3" density="0" rgba="0.3 0.6 0.9 0.5"/>
         <default class="foot">
-          <geom type="sphere" size="0.022" priority="1" condim="6" friction="0.6 0.02 0.01"
+          <geom type="sphere" size="0.022" priority="1" condim="6" friction="0.5 0.02 0.01"
             solimp="0.015 1 0.031"/>
         </default>
       </default>

@@ -52,10 +52,17 @@ pub struct ClosedLoopConfig {
     /// Lateral speed per metre of error across the heading [1/s] (default 0.5; low, because a trotting or stepping
     /// robot answers a lateral command slowly and a stiff loop makes it sway).
     pub lateral_gain: f64,
+    /// Lateral gain used during FORWARD actions instead of `lateral_gain` [1/s] (default: unset, `lateral_gain`).
+    /// A stepping robot that handles a lateral command badly while walking forward sets this to 0 and steers
+    /// with `cross_track_yaw_gain`, while still closing lateral errors in place during TURN actions.
+    pub forward_lateral_gain: Option<f64>,
     /// Largest forward speed commanded [m/s] (default 0.5).
     pub max_speed_m_s: f64,
     /// Smallest forward speed commanded while outside the tolerance [m/s] (default 0.12).
     pub min_speed_m_s: f64,
+    /// Extra heading toward the goal line per metre of cross-track error while driving forward [rad/m]
+    /// (default 0.0; robots that answer lateral commands poorly, like the H1, steer with this instead).
+    pub cross_track_yaw_gain: f64,
     /// Largest lateral speed commanded [m/s] (default 0.1).
     pub max_lateral_m_s: f64,
     /// Largest change of the forward/lateral command [m/s²] (default 1.0): walking controllers fall on steps.
@@ -73,6 +80,12 @@ pub struct ClosedLoopConfig {
     pub settle_s: f64,
     /// An action that has not converged after this long ends as timed out [s] (default 8).
     pub timeout_s: f64,
+    /// FORWARD only: done, without settling and whatever the heading error, as soon as the along-track error
+    /// (goal minus position along the measured heading) is below `position_tolerance_m`, including a goal already
+    /// passed (default false). Consecutive FORWARD actions then make one continuous walk instead of a stop (down
+    /// to `min_speed_m_s`), a settle and a restart every 0.25 m; cross-track and heading errors are still closed
+    /// while walking, and an overshoot is closed by the next action.
+    pub pass_through_forward: bool,
 }
 
 impl Default for ClosedLoopConfig {
@@ -82,6 +95,8 @@ impl Default for ClosedLoopConfig {
             yaw_tolerance_deg: 2.0,
             position_gain: 1.5,
             lateral_gain: 0.5,
+            forward_lateral_gain: None,
+            cross_track_yaw_gain: 0.0,
             max_speed_m_s: 0.5,
             min_speed_m_s: 0.12,
             max_lateral_m_s: 0.1,
@@ -92,6 +107,7 @@ impl Default for ClosedLoopConfig {
             min_yaw_rate_rad_s: 0.15,
             settle_s: 0.2,
             timeout_s: 8.0,
+            pass_through_forward: false,
         }
     }
 }
@@ -130,6 +146,90 @@ pub struct ExecutorConfig {
     pub closed_loop: ClosedLoopConfig,
     /// VLN-PE timing.
     pub vlnpe: VlnpeConfig,
+}
+
+/// An unreadable or invalid `actions.toml`.
+#[derive(Debug, thiserror::Error)]
+#[error("invalid action configuration {path}: {message}")]
+pub struct ExecutorConfigError {
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// What is wrong, with the key.
+    pub message: String,
+}
+
+impl ExecutorConfig {
+    /// File name of a robot's action-execution overrides, in its folder.
+    pub const FILE_NAME: &'static str = "actions.toml";
+
+    /// The robot's configuration: `robot_dir/actions.toml` if it exists (missing keys take the defaults), else the
+    /// defaults.
+    pub fn load_for_robot(
+        robot_dir: &std::path::Path,
+    ) -> Result<ExecutorConfig, ExecutorConfigError> {
+        let path = robot_dir.join(Self::FILE_NAME);
+        if !path.exists() {
+            return Ok(ExecutorConfig::default());
+        }
+        let error = |message: String| ExecutorConfigError {
+            path: path.clone(),
+            message,
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| error(e.to_string()))?;
+        let config: ExecutorConfig = toml::from_str(&text).map_err(|e| error(e.to_string()))?;
+        config.validate().map_err(error)?;
+        Ok(config)
+    }
+
+    /// Checks that every gain, limit and duration is finite and in range.
+    pub fn validate(&self) -> Result<(), String> {
+        let c = &self.closed_loop;
+        let positive = [
+            ("sizes.forward_m", self.sizes.forward_m),
+            ("sizes.turn_deg", self.sizes.turn_deg),
+            ("closed_loop.position_tolerance_m", c.position_tolerance_m),
+            ("closed_loop.yaw_tolerance_deg", c.yaw_tolerance_deg),
+            ("closed_loop.max_speed_m_s", c.max_speed_m_s),
+            ("closed_loop.max_yaw_rate_rad_s", c.max_yaw_rate_rad_s),
+            ("closed_loop.max_accel_m_s2", c.max_accel_m_s2),
+            ("closed_loop.max_yaw_accel_rad_s2", c.max_yaw_accel_rad_s2),
+            ("closed_loop.timeout_s", c.timeout_s),
+            ("vlnpe.duration_s", self.vlnpe.duration_s),
+        ];
+        let non_negative = [
+            ("closed_loop.position_gain", c.position_gain),
+            ("closed_loop.lateral_gain", c.lateral_gain),
+            ("closed_loop.cross_track_yaw_gain", c.cross_track_yaw_gain),
+            ("closed_loop.max_lateral_m_s", c.max_lateral_m_s),
+            ("closed_loop.min_speed_m_s", c.min_speed_m_s),
+            ("closed_loop.yaw_gain", c.yaw_gain),
+            ("closed_loop.min_yaw_rate_rad_s", c.min_yaw_rate_rad_s),
+            ("closed_loop.settle_s", c.settle_s),
+            ("vlnpe.forward_speed_m_s", self.vlnpe.forward_speed_m_s),
+            ("vlnpe.yaw_rate_rad_s", self.vlnpe.yaw_rate_rad_s),
+        ];
+        if let Some(gain) = c.forward_lateral_gain {
+            if !(gain.is_finite() && gain >= 0.0) {
+                return Err(format!(
+                    "`closed_loop.forward_lateral_gain` = {gain} must be a finite number >= 0"
+                ));
+            }
+        }
+        for (key, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(format!("`{key}` = {value} must be a finite number > 0"));
+            }
+        }
+        for (key, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("`{key}` = {value} must be a finite number >= 0"));
+            }
+        }
+        if c.min_speed_m_s > c.max_speed_m_s || c.min_yaw_rate_rad_s > c.max_yaw_rate_rad_s {
+            return Err("minimum speeds must not exceed the maximum speeds".into());
+        }
+        Ok(())
+    }
 }
 
 /// A planar pose: position [m] and heading [rad] (the goal's heading is unwrapped).
@@ -341,6 +441,12 @@ impl ActionExecutor {
                 let along = co * dx_world + s * dy_world;
                 let across = -s * dx_world + co * dy_world;
                 let yaw_error = wrap_angle(self.goal.yaw - here.yaw);
+                if c.pass_through_forward
+                    && active.action == DiscreteAction::Forward
+                    && along < c.position_tolerance_m
+                {
+                    return finish(self, false);
+                }
                 let position_ok = along.hypot(across) < c.position_tolerance_m;
                 let yaw_ok = yaw_error.abs() < c.yaw_tolerance_deg.to_radians();
                 if position_ok && yaw_ok {
@@ -362,7 +468,18 @@ impl ActionExecutor {
                 } else {
                     0.0
                 };
-                let vy = (c.lateral_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
+                let lateral_gain = match (active.action, c.forward_lateral_gain) {
+                    (DiscreteAction::Forward, Some(gain)) => gain,
+                    _ => c.lateral_gain,
+                };
+                let vy = (lateral_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
+                // Steer toward the goal line while driving forward (at most 15° off the goal heading).
+                let steer = if vx > 0.0 {
+                    (c.cross_track_yaw_gain * across).clamp(-0.26, 0.26)
+                } else {
+                    0.0
+                };
+                let yaw_error = yaw_error + steer;
                 let wz = if yaw_ok {
                     c.yaw_gain * yaw_error
                 } else {

@@ -9,9 +9,12 @@ pub mod locomotion;
 pub mod pd;
 pub mod stand;
 
-pub use action_executor::{ActionExecutor, ActionOutcome, ExecutionMode, ExecutorConfig, ExecutorStep, Pose2};
+pub use action_executor::{
+    ActionExecutor, ActionOutcome, ExecutionMode, ExecutorConfig, ExecutorConfigError,
+    ExecutorStep, Pose2,
+};
 pub use discrete_action::{ActionSizes, DiscreteAction};
 pub use locomotion::{Locomotion, VelocityCommand};
 pub use stand::StandController;
-pub mod h1_dcm;
 pub mod go2_trot;
+pub mod h1_dcm;

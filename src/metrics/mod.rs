@@ -289,7 +289,7 @@ impl EpisodeTrace {
 }
 
 /// Both variants' metrics of one episode, as written to per-episode reports.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct EpisodeMetrics {
     /// Episode id.
     pub episode_id: String,

@@ -21,7 +21,7 @@ use super::{
 };
 
 /// One episode's metrics under the VLN-CE definitions.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct VlnCeMetrics {
     /// Navigation error: geodesic distance from the final position to the goal [m]; `None` if unreachable.
     pub ne_m: Option<f64>,

@@ -21,7 +21,7 @@ use super::dtw::nearest_point_score;
 use super::{path_length, spl, xy_distance, EpisodeTrace, MetricsConfig, MetricsError};
 
 /// One episode's metrics under the VLN-PE definitions.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct VlnPeMetrics {
     /// Navigation error: xy distance from the final position to the last reference point [m].
     pub ne_m: f64,

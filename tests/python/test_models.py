@@ -479,7 +479,7 @@ def test_go2_foot_contact_parameters():
     for leg in LEGS_QPOS:
         foot = model.geom(f"{leg}_foot")
         assert foot.priority[0] == 1 and foot.condim[0] == 6
-        np.testing.assert_allclose(foot.friction, [0.6, 0.02, 0.01])
+        np.testing.assert_allclose(foot.friction, [0.5, 0.02, 0.01])
         np.testing.assert_allclose(foot.solimp[:3], [0.015, 1.0, 0.031])
         body = model.body(f"{leg}_foot")
         np.testing.assert_allclose(body.pos, [-0.002, 0.0, -0.213])

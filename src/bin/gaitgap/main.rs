@@ -1,6 +1,9 @@
 //! The `gaitgap` command line.
 
 mod bench;
+mod demo;
+mod eval;
+mod generate;
 mod layout;
 mod stand;
 mod walk;
@@ -25,8 +28,20 @@ enum Command {
     Walk(walk::WalkArgs),
     /// Execute discrete VLN actions (F, L, R, S) closed-loop, VLN-PE-style or by teleport.
     Act(walk::ActArgs),
-    /// The main job on the built-in data (for now: stand on both robots).
-    Demo(stand::DemoArgs),
+    /// Evaluate a policy on an episode file with one embodiment (resumable).
+    Eval(eval::EvalArgs),
+    /// Scene tools.
+    Scenes {
+        #[command(subcommand)]
+        which: generate::ScenesCommand,
+    },
+    /// Episode tools.
+    Episodes {
+        #[command(subcommand)]
+        which: generate::EpisodesCommand,
+    },
+    /// The main job: the built-in episodes with the oracle in three embodiments (flash, Go2, H1), one table.
+    Demo(demo::DemoArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -67,8 +82,11 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Stand(args) => stand::run(&args),
-        Command::Demo(args) => stand::demo(&args),
+        Command::Demo(args) => demo::run(&args),
         Command::Walk(args) => walk::walk(&args),
+        Command::Eval(args) => eval::run(&args),
+        Command::Scenes { which } => generate::scenes(&which),
+        Command::Episodes { which } => generate::episodes(&which),
         Command::Act(args) => walk::act(&args),
         Command::Bench { which } => bench::run(&which),
         Command::Layout(args) => layout::run(&args),

@@ -23,7 +23,7 @@ pub struct StandArgs {
     #[arg(long, default_value = "flat")]
     pub scene: String,
     /// How the two processes wait for each other.
-    #[arg(long, value_enum, default_value_t = WaitArg::Futex)]
+    #[arg(long, value_enum, default_value_t = WaitArg::Hybrid)]
     pub wait: WaitArg,
     /// Spin budget of the hybrid wait [µs].
     #[arg(long, default_value_t = 50.0)]
@@ -133,38 +133,6 @@ pub fn run(args: &StandArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         print_report(&report);
-    }
-    Ok(())
-}
-
-/// Options of `gaitgap demo`.
-#[derive(clap::Args)]
-pub struct DemoArgs {
-    /// Print one JSON object on stdout.
-    #[arg(long)]
-    pub json: bool,
-}
-
-pub fn demo(args: &DemoArgs) -> anyhow::Result<()> {
-    let mut reports = Vec::new();
-    for robot in ["h1", "go2"] {
-        let stand = StandArgs {
-            robot: robot.to_string(),
-            seconds: 5.0,
-            scene: "flat".into(),
-            wait: WaitArg::Futex,
-            spin_budget_us: 50.0,
-            decimation: 1,
-            json: args.json,
-        };
-        let report = stand_report(&stand)?;
-        if !args.json {
-            print_report(&report);
-        }
-        reports.push(report);
-    }
-    if args.json {
-        println!("{}", serde_json::json!({ "stand": reports }));
     }
     Ok(())
 }

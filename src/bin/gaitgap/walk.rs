@@ -23,7 +23,7 @@ pub struct RobotArgs {
     #[arg(long)]
     pub friction: Option<f64>,
     /// How the two processes wait for each other.
-    #[arg(long, value_enum, default_value_t = WaitArg::Futex)]
+    #[arg(long, value_enum, default_value_t = WaitArg::Hybrid)]
     pub wait: WaitArg,
     /// Print one JSON object on stdout.
     #[arg(long)]
@@ -111,7 +111,7 @@ fn start(args: &RobotArgs, mode: ExecutionMode) -> anyhow::Result<Walker> {
     let mut options = WalkerOptions::new(&args.robot);
     options.session.scene = args.scene.clone();
     options.session.wait = args.wait.strategy(50.0);
-    options.executor.mode = mode;
+    options.mode = mode;
     let mut walker = Walker::start(&paths, &options)
         .with_context(|| format!("starting {} in scene {}", args.robot, args.scene))?;
     if let Some(mu) = args.friction {

@@ -1,0 +1,198 @@
+//! `gaitgap eval`: a policy on an episode file with one embodiment, with a progress bar and VLN-PE's table.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use gaitgap::eval::{evaluate, EvalConfig, EvalSummary, PolicyKind, Progress};
+use gaitgap::metrics::MetricsConfig;
+use gaitgap::paths::ProjectPaths;
+
+use crate::walk::ExecArg;
+
+/// Policy on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PolicyArg {
+    /// Shortest-path follower, re-planned from the measured pose.
+    Oracle,
+    /// Random FORWARD/LEFT/RIGHT (seeded).
+    Random,
+    /// FORWARD until the action cap.
+    Forward,
+}
+
+impl PolicyArg {
+    fn kind(self) -> PolicyKind {
+        match self {
+            PolicyArg::Oracle => PolicyKind::Oracle,
+            PolicyArg::Random => PolicyKind::Random,
+            PolicyArg::Forward => PolicyKind::Forward,
+        }
+    }
+}
+
+/// Options of `gaitgap eval`.
+#[derive(clap::Args, Clone)]
+pub struct EvalArgs {
+    /// Robot: h1 or go2 (with --exec flash the body is teleported; pick either).
+    #[arg(long)]
+    pub robot: String,
+    /// How actions are executed.
+    #[arg(long = "exec", value_enum, default_value_t = ExecArg::ClosedLoop)]
+    pub exec: ExecArg,
+    /// Episode file in the R2R-CE layout (.json or .json.gz).
+    #[arg(long)]
+    pub episodes: PathBuf,
+    /// Policy.
+    #[arg(long, value_enum, default_value_t = PolicyArg::Oracle)]
+    pub policy: PolicyArg,
+    /// Output folder (re-running into it resumes).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Evaluate only the first N episodes.
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// Seed of the random policy.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Success radius [m].
+    #[arg(long, default_value_t = 3.0)]
+    pub success_distance: f64,
+    /// Action cap per episode.
+    #[arg(long, default_value_t = 500)]
+    pub max_actions: usize,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn progress_printer(quiet: bool) -> impl FnMut(&Progress) {
+    let tty = std::io::stderr().is_terminal();
+    move |p: &Progress| {
+        if quiet {
+            return;
+        }
+        let eta = if p.run_now > 0 && p.done < p.total {
+            let per = p.elapsed_s / p.run_now as f64;
+            format!(", ETA {:.0} s", per * (p.total - p.done) as f64)
+        } else {
+            String::new()
+        };
+        let width = 30;
+        let filled = if p.total == 0 {
+            width
+        } else {
+            width * p.done / p.total
+        };
+        let bar = format!("{}{}", "#".repeat(filled), "-".repeat(width - filled));
+        let last = p
+            .last
+            .as_ref()
+            .map(|r| {
+                format!(
+                    " | ep {} {} ({} actions)",
+                    r.episode_id, r.termination, r.actions
+                )
+            })
+            .unwrap_or_default();
+        if tty {
+            eprint!("\r\x1b[2K[{bar}] {}/{}{eta}{last}", p.done, p.total);
+            if p.done == p.total {
+                eprintln!();
+            }
+        } else {
+            eprintln!("[{bar}] {}/{}{eta}{last}", p.done, p.total);
+        }
+    }
+}
+
+/// VLN-PE's layout (NE FR StR OS SR SPL) plus nDTW and TL, one row per variant.
+pub fn print_table(title: &str, summary: &EvalSummary) {
+    let a = &summary.aggregate;
+    println!(
+        "{title}: {} episodes ({} kept from an earlier run)",
+        a.episodes, summary.resumed
+    );
+    println!(
+        "| variant | NE (m) | FR (%) | StR (%) | OS (%) | SR (%) | SPL (%) | nDTW (%) | TL (m) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "| VLN-CE | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} |",
+        a.vln_ce.ne_m.mean,
+        100.0 * a.fall_rate.rate,
+        100.0 * a.stuck_rate.rate,
+        100.0 * a.vln_ce.os.rate,
+        100.0 * a.vln_ce.sr.rate,
+        100.0 * a.vln_ce.spl.mean,
+        100.0 * a.vln_ce.ndtw.mean,
+        a.vln_ce.tl_m.mean
+    );
+    println!(
+        "| VLN-PE | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} |",
+        a.vln_pe.ne_m.mean,
+        100.0 * a.fall_rate.rate,
+        100.0 * a.stuck_rate.rate,
+        100.0 * a.vln_pe.os.rate,
+        100.0 * a.vln_pe.sr.rate,
+        100.0 * a.vln_pe.spl.mean,
+        100.0 * a.vln_pe.ndtw.mean,
+        a.vln_pe.tl_m.mean
+    );
+    let t = &a.terminations;
+    println!(
+        "terminations: stop {}, max_steps {}, fall {}, stuck {}, error {}; {:.1} episodes/min, {:.0}× real time; \
+         results in {}",
+        t.stop,
+        t.max_steps,
+        t.fall,
+        t.stuck,
+        t.error,
+        summary.episodes_per_minute,
+        summary.real_time_factor,
+        summary.out.display()
+    );
+}
+
+pub fn config_of(args: &EvalArgs) -> anyhow::Result<EvalConfig> {
+    if !(args.success_distance.is_finite() && args.success_distance > 0.0) {
+        anyhow::bail!(
+            "--success-distance must be > 0 m, got {}",
+            args.success_distance
+        );
+    }
+    Ok(EvalConfig {
+        robot: args.robot.clone(),
+        mode: args.exec.mode(),
+        policy: args.policy.kind(),
+        episodes: args.episodes.clone(),
+        out: args.out.clone(),
+        limit: args.limit,
+        seed: args.seed,
+        metrics: MetricsConfig {
+            success_distance_m: args.success_distance,
+            ..MetricsConfig::default()
+        },
+        max_actions: args.max_actions,
+    })
+}
+
+pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    let config = config_of(args)?;
+    let paths = ProjectPaths::discover();
+    let summary = evaluate(&paths, &config, &mut progress_printer(args.json))?;
+    for rejected in &summary.rejected {
+        eprintln!("gaitgap: skipped: {rejected}");
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        let title = format!(
+            "{} / {} / {}",
+            args.robot,
+            config.mode.as_str(),
+            config.policy.as_str()
+        );
+        print_table(&title, &summary);
+    }
+    Ok(())
+}

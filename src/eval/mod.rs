@@ -1,0 +1,343 @@
+//! Evaluating a policy on an episode file with one embodiment: every episode in a fresh sim, both metric variants,
+//! results that survive a crash and resume where they stopped.
+//!
+//! Dependency rule: the top of the library — may import everything else.
+
+pub mod results;
+pub mod runner;
+pub mod scene_resolver;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use nalgebra::Point2;
+use serde::Serialize;
+
+use crate::control::ExecutionMode;
+use crate::episodes::{self, Episode, EpisodeFileError};
+use crate::metrics::{Aggregate, EpisodeMetrics, MetricsConfig};
+use crate::nav::{grid_for_scene, GridPlanner, NavConfig, NavError};
+use crate::paths::ProjectPaths;
+use crate::policy::{ForwardPolicy, OracleConfig, OraclePolicy, Policy, RandomPolicy};
+use crate::safety::TerminationReason;
+
+pub use results::{EpisodeRow, FinishedEpisode, ResultsDir, ResultsError, RunConfig};
+pub use runner::{run_episode, EpisodeSetup};
+pub use scene_resolver::{resolve_scene, SceneNotFound};
+
+/// An evaluation that cannot start or cannot save (per-episode failures are `error` episodes instead).
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// The episode file is unusable as a whole.
+    #[error(transparent)]
+    Episodes(#[from] EpisodeFileError),
+    /// The results folder failed.
+    #[error(transparent)]
+    Results(#[from] ResultsError),
+    /// An option is invalid.
+    #[error("invalid option: {0}")]
+    Invalid(String),
+}
+
+/// Built-in policies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PolicyKind {
+    /// Shortest-path follower re-planned from the measured pose.
+    Oracle,
+    /// Uniform FORWARD/LEFT/RIGHT with a small STOP probability.
+    Random,
+    /// FORWARD until the action cap.
+    Forward,
+}
+
+impl PolicyKind {
+    /// Name in reports and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PolicyKind::Oracle => "oracle",
+            PolicyKind::Random => "random",
+            PolicyKind::Forward => "forward",
+        }
+    }
+}
+
+/// What to evaluate.
+#[derive(Clone, Debug)]
+pub struct EvalConfig {
+    /// Robot (`h1`, `go2`).
+    pub robot: String,
+    /// Execution mode.
+    pub mode: ExecutionMode,
+    /// Policy.
+    pub policy: PolicyKind,
+    /// Episode file (`.json` / `.json.gz`, R2R-CE layout).
+    pub episodes: PathBuf,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Evaluate only the first N valid episodes.
+    pub limit: Option<usize>,
+    /// Seed of the random policy.
+    pub seed: u64,
+    /// Success radius and nDTW threshold (default 3.0 m each).
+    pub metrics: MetricsConfig,
+    /// Action cap per episode (default 500, as VLN-CE).
+    pub max_actions: usize,
+}
+
+/// Progress after each episode.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    /// Episodes finished so far (including those kept from an earlier run).
+    pub done: usize,
+    /// Episodes in this evaluation.
+    pub total: usize,
+    /// The episode just finished (None for the initial report).
+    pub last: Option<EpisodeRow>,
+    /// Wall time of this run so far [s].
+    pub elapsed_s: f64,
+    /// Episodes run (not kept) by this run.
+    pub run_now: usize,
+}
+
+/// The outcome of an evaluation.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalSummary {
+    /// Aggregate metrics of both variants over every episode in the folder.
+    pub aggregate: Aggregate,
+    /// Episodes kept from an earlier run of the same configuration.
+    pub resumed: usize,
+    /// Episodes run now.
+    pub run_now: usize,
+    /// Episodes refused at load time, with the reason.
+    pub rejected: Vec<String>,
+    /// Where the results are.
+    pub out: PathBuf,
+    /// Episodes per minute of wall time in this run.
+    pub episodes_per_minute: f64,
+    /// Sim time / wall time over the episodes run now.
+    pub real_time_factor: f64,
+}
+
+fn error_episode(episode: &Episode, text: String) -> FinishedEpisode {
+    let termination = TerminationReason::Error(text);
+    FinishedEpisode {
+        row: EpisodeRow {
+            episode_id: episode.id().to_string(),
+            trajectory_id: match episode.trajectory_id() {
+                episodes::RecordId::Int(v) => v.to_string(),
+                episodes::RecordId::Str(s) => s.clone(),
+            },
+            scene_id: episode.scene_id().to_string(),
+            termination: termination.as_str().to_string(),
+            termination_detail: termination.to_string(),
+            actions: 0,
+            control_ticks: 0,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            mujoco_version: String::new(),
+        },
+        metrics: EpisodeMetrics {
+            episode_id: episode.id().to_string(),
+            termination,
+            vln_ce: Default::default(),
+            vln_pe: Default::default(),
+        },
+    }
+}
+
+/// Checks that the episode can be run in `planner`'s scene: start in free space, goal reachable.
+fn check_feasible(
+    file: &Path,
+    index: usize,
+    episode: &Episode,
+    planner: &GridPlanner,
+) -> Result<(), String> {
+    let start = episode.start_position();
+    let goal = episode.goal_position();
+    let here = format!("{}: episode #{index} (id {})", file.display(), episode.id());
+    if !planner.grid().is_free(Point2::new(start.x, start.y)) {
+        return Err(format!(
+            "{here}: field `start_position`: ({:.2}, {:.2}) (z-up) is inside an obstacle of the scene; move the start \
+             into free space",
+            start.x, start.y
+        ));
+    }
+    match planner.geodesic_distance(Point2::new(start.x, start.y), Point2::new(goal.x, goal.y)) {
+        Ok(Some(_)) => Ok(()),
+        Ok(None) => Err(format!(
+            "{here}: field `goals[0].position`: ({:.2}, {:.2}) (z-up) is not reachable from the start",
+            goal.x, goal.y
+        )),
+        Err(e) => Err(format!("{here}: field `goals[0].position`: {e}")),
+    }
+}
+
+/// Runs the evaluation, calling `on_progress` after each episode.
+pub fn evaluate(
+    paths: &ProjectPaths,
+    config: &EvalConfig,
+    on_progress: &mut dyn FnMut(&Progress),
+) -> Result<EvalSummary, EvalError> {
+    if config.max_actions == 0 {
+        return Err(EvalError::Invalid(
+            "--max-actions must be at least 1".into(),
+        ));
+    }
+    config
+        .metrics
+        .validate()
+        .map_err(|e| EvalError::Invalid(e.to_string()))?;
+    let loaded = episodes::load(&config.episodes)?;
+    let rejected: Vec<String> = loaded.rejected.iter().map(ToString::to_string).collect();
+    let mut episodes: Vec<(usize, &Episode)> = loaded.episodes.iter().enumerate().collect();
+    if let Some(limit) = config.limit {
+        episodes.truncate(limit);
+    }
+    let run_config = RunConfig {
+        robot: config.robot.clone(),
+        exec: config.mode.as_str().to_string(),
+        policy: config.policy.as_str().to_string(),
+        episodes: config.episodes.to_string_lossy().into_owned(),
+        seed: config.seed,
+        success_distance_m: config.metrics.success_distance_m,
+        max_actions: config.max_actions,
+    };
+    let mut results = ResultsDir::open(&config.out, &run_config)?;
+    let wanted: Vec<String> = episodes.iter().map(|(_, e)| e.id().to_string()).collect();
+    let finished = results.finished_ids();
+    let resumed = wanted.iter().filter(|id| finished.contains(*id)).count();
+    let nav_config = NavConfig::for_robot(&config.robot).ok_or_else(|| {
+        EvalError::Invalid(format!("no navigation preset for robot `{}`", config.robot))
+    })?;
+    let episodes_dir = config
+        .episodes
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let mut planners: BTreeMap<PathBuf, Result<GridPlanner, String>> = BTreeMap::new();
+    let mut random = RandomPolicy::new(config.seed, 0.02);
+    let started = Instant::now();
+    let (mut run_now, mut sim_total) = (0usize, 0.0f64);
+    let total = episodes.len();
+    on_progress(&Progress {
+        done: resumed,
+        total,
+        last: None,
+        elapsed_s: 0.0,
+        run_now: 0,
+    });
+    let mut done = resumed;
+    for (index, episode) in episodes {
+        if finished.contains(episode.id()) {
+            continue;
+        }
+        let scene = resolve_scene(episode.scene_id(), &paths.scenes_dir(), &episodes_dir);
+        let outcome = match scene {
+            Err(not_found) => error_episode(episode, not_found.to_string()),
+            Ok(scene) => {
+                let planner = planners
+                    .entry(scene.clone())
+                    .or_insert_with(|| {
+                        grid_for_scene(paths, &scene, &nav_config)
+                            .map(GridPlanner::new)
+                            .map_err(|e: NavError| e.to_string())
+                    })
+                    .clone();
+                match planner
+                    .and_then(|p| check_feasible(&config.episodes, index, episode, &p).map(|()| p))
+                {
+                    Err(text) => error_episode(episode, text),
+                    Ok(planner) => {
+                        let mut oracle;
+                        let mut forward = ForwardPolicy;
+                        let policy: &mut dyn Policy = match config.policy {
+                            PolicyKind::Oracle => {
+                                oracle =
+                                    OraclePolicy::new(planner.clone(), OracleConfig::default());
+                                &mut oracle
+                            }
+                            PolicyKind::Random => &mut random,
+                            PolicyKind::Forward => &mut forward,
+                        };
+                        let finished = run_episode(
+                            EpisodeSetup {
+                                paths,
+                                robot: &config.robot,
+                                mode: config.mode,
+                                scene: &scene,
+                                policy,
+                                geodesic: &planner,
+                                metrics: &config.metrics,
+                                max_actions: config.max_actions,
+                                index,
+                            },
+                            episode,
+                        );
+                        sim_total += finished.row.sim_time_s;
+                        finished
+                    }
+                }
+            }
+        };
+        run_now += 1;
+        done += 1;
+        let row = outcome.row.clone();
+        results.record(outcome)?;
+        on_progress(&Progress {
+            done,
+            total,
+            last: Some(row),
+            elapsed_s: started.elapsed().as_secs_f64(),
+            run_now,
+        });
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let episodes_per_minute = if wall > 0.0 {
+        60.0 * run_now as f64 / wall
+    } else {
+        0.0
+    };
+    let real_time_factor = if wall > 0.0 { sim_total / wall } else { 0.0 };
+    let mujoco = results
+        .finished()
+        .iter()
+        .map(|e| e.row.mujoco_version.as_str())
+        .find(|v| !v.is_empty())
+        .unwrap_or("unknown (no episode reached the sim)")
+        .to_string();
+    let summary = serde_json::json!({
+        "config": run_config,
+        "versions": {
+            "gaitgap": env!("CARGO_PKG_VERSION"),
+            "bridge_protocol": crate::bridge::layout::PROTOCOL_VERSION,
+            "mujoco": mujoco,
+        },
+        "seed": config.seed,
+        "episodes_in_file": loaded.episodes.len() + loaded.rejected_episode_count(),
+        "episodes_evaluated": total,
+        "rejected_episodes": rejected,
+        "this_run": {
+            "episodes_run": run_now,
+            "episodes_kept_from_earlier_runs": resumed,
+            "wall_time_s": wall,
+            "episodes_per_minute": episodes_per_minute,
+            "real_time_factor": real_time_factor,
+        },
+        "metric_variants": {
+            "vln_ce": "habitat / VLN-CE: geodesic NE, success needs STOP, DTW nDTW, TL per action",
+            "vln_pe": "VLN-PE: Euclidean xy NE, success at termination, nearest-point nDTW, TL per control tick",
+        },
+    });
+    let aggregate = results.write_reports(&wanted, &summary)?;
+    Ok(EvalSummary {
+        aggregate,
+        resumed,
+        run_now,
+        rejected,
+        out: config.out.clone(),
+        episodes_per_minute,
+        real_time_factor,
+    })
+}
