@@ -49,7 +49,7 @@ pub struct WalkerOptions {
     /// Fall and stuck rules; `None` = the robot's defaults (VLN-PE's).
     pub safety: Option<SafetyConfig>,
     /// Zero-velocity standing (stepping in place for H1) before anything is commanded [s] (default 0.5: VLN-PE's
-    /// warm-up of 100 physics steps at 200 Hz).
+    /// warm-up of 100 physics steps at 200 Hz; at least the gait's own settle time).
     pub warmup_s: f64,
 }
 
@@ -131,7 +131,8 @@ impl Walker {
             started: Instant::now(),
         };
         walker.gait.reset(walker.session.state());
-        let warmup_ticks = (options.warmup_s / walker.session.control_dt()).round() as u64;
+        let warmup_s = options.warmup_s.max(walker.gait.settle_s());
+        let warmup_ticks = (warmup_s / walker.session.control_dt()).round() as u64;
         for _ in 0..warmup_ticks {
             walker.tick(VelocityCommand::ZERO, false)?;
         }

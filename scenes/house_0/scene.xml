@@ -62,11 +62,6 @@
     <geom name="wall_9" type="box" pos="-6.123 2.88 1.25" size="3.078 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_10" type="box" pos="-1.014 3.23 1.25" size="2.131 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_11" type="box" pos="2.772 3.23 1.25" size="0.373 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
-    <!-- door thresholds: 0.02 m high, across each opening -->
-    <geom name="threshold_1" type="box" pos="-3.095 5.445 0.01" size="0.08 0.746 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_2" type="box" pos="-9.911 2.88 0.01" size="0.71 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_3" type="box" pos="1.758 3.23 0.01" size="0.641 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_4" type="box" pos="-3.095 1.298 0.01" size="0.08 0.729 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
     <!-- doorway markers (no collision) -->
     <site name="door_kitchen_1_bathroom_1" pos="-3.095 5.445 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>
     <site name="door_bedroom_1_kitchen_1" pos="-9.911 2.88 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>

@@ -66,13 +66,6 @@
     <geom name="wall_13" type="box" pos="2.92 0.82 1.25" size="0.05 1.825 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_14" type="box" pos="0.752 -6.215 1.25" size="0.282 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_15" type="box" pos="4.788 -6.215 1.25" size="2.442 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
-    <!-- door thresholds: 0.02 m high, across each opening -->
-    <geom name="threshold_1" type="box" pos="1.589 -2.595 0.01" size="0.59 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_2" type="box" pos="2.92 -1.556 0.01" size="0.08 0.551 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_3" type="box" pos="0.52 -7.731 0.01" size="0.08 0.595 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_4" type="box" pos="1.69 -6.215 0.01" size="0.656 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_5" type="box" pos="0.52 -11.923 0.01" size="0.08 0.564 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_6" type="box" pos="-0.636 -2.595 0.01" size="0.7205 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
     <!-- doorway markers (no collision) -->
     <site name="door_living_room_1_office_1" pos="1.589 -2.595 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>
     <site name="door_living_room_1_bathroom_1" pos="2.92 -1.556 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>

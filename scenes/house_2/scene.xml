@@ -63,11 +63,6 @@
     <geom name="wall_10" type="box" pos="3.015 2.5748 1.25" size="0.05 0.2553 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_11" type="box" pos="-7.3728 -3.32 1.25" size="0.7423 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_12" type="box" pos="-4.1223 -3.32 1.25" size="1.1573 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
-    <!-- door thresholds: 0.02 m high, across each opening -->
-    <geom name="threshold_1" type="box" pos="-3.015 -4.339 0.01" size="0.08 0.688 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_2" type="box" pos="-5.955 -3.32 0.01" size="0.6755 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_3" type="box" pos="3.015 1.634 0.01" size="0.08 0.6855 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_4" type="box" pos="-1.628 -2.78 0.01" size="0.552 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
     <!-- doorway markers (no collision) -->
     <site name="door_bedroom_1_kitchen_1" pos="-3.015 -4.339 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>
     <site name="door_bedroom_1_bedroom_2" pos="-5.955 -3.32 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>

@@ -66,13 +66,6 @@
     <geom name="wall_13" type="box" pos="6.135 1.7935 1.25" size="0.05 3.0765 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_14" type="box" pos="5.225 6.8385 1.25" size="0.05 2.0685 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_15" type="box" pos="5.225 11.1505 1.25" size="0.05 0.9495 1.25" material="wall" friction="1.0 0.005 0.0001"/>
-    <!-- door thresholds: 0.02 m high, across each opening -->
-    <geom name="threshold_1" type="box" pos="3.832 4.82 0.01" size="0.5595 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_2" type="box" pos="-0.391 3.45 0.01" size="0.7435 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_3" type="box" pos="2.465 9.018 0.01" size="0.08 0.637 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_4" type="box" pos="6.135 -2 0.01" size="0.08 0.717 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_5" type="box" pos="7.327 4.82 0.01" size="0.7075 0.08 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
-    <geom name="threshold_6" type="box" pos="5.225 9.554 0.01" size="0.08 0.647 0.01" material="threshold" friction="1.0 0.005 0.0001"/>
     <!-- doorway markers (no collision) -->
     <site name="door_bedroom_1_hallway_1" pos="3.832 4.82 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>
     <site name="door_living_room_1_office_1" pos="-0.391 3.45 0.05" size="0.05" rgba="0.2 0.8 0.2 0.5" group="5"/>

@@ -463,7 +463,11 @@ impl ActionExecutor {
                 if elapsed >= c.timeout_s {
                     return finish(self, true);
                 }
-                let vx = if along.abs() > 0.5 * c.position_tolerance_m {
+                // The minimum speed beats walking dead-bands on FORWARD; during a TURN it would make the robot chase
+                // its own sway back and forth, so position is held with the plain P law there.
+                let vx = if active.action != DiscreteAction::Forward {
+                    (c.position_gain * along).clamp(-c.max_speed_m_s, c.max_speed_m_s)
+                } else if along.abs() > 0.5 * c.position_tolerance_m {
                     with_minimum(c.position_gain * along, c.min_speed_m_s, c.max_speed_m_s)
                 } else {
                     0.0

@@ -28,6 +28,11 @@ pub trait Locomotion: Send {
     fn name(&self) -> &'static str;
     /// Re-initialises from the measured state (episode start, after a reset or a teleport).
     fn reset(&mut self, state: &RobotState);
+    /// Sim time after [`Locomotion::reset`] during which the gait settles and ignores commands [s] (default 0);
+    /// the walker stands at least this long before the first action.
+    fn settle_s(&self) -> f64 {
+        0.0
+    }
     /// Computes this tick's joint command for `command`; `dt` is the control period [s].
     fn update(
         &mut self,

@@ -128,7 +128,8 @@ pub struct SceneGenConfig {
     pub door_clear_depth_m: f64,
     /// Probability of one extra doorway that closes a loop, when the plan allows one (default: 0.5).
     pub extra_door_probability: f64,
-    /// Put a low threshold across every doorway (default: true).
+    /// Put a low threshold across every doorway (default: false). Off by default: the kinematic Go2 trot has no
+    /// contact sensing and trips on 2 cm thresholds (30 % falls on the built-in episodes with them, 0 % without).
     pub thresholds: bool,
     /// Threshold height [m] (default: 0.02; in (0, 0.03]).
     pub threshold_height_m: f64,
@@ -157,7 +158,7 @@ impl Default for SceneGenConfig {
             door_width_max_m: 1.5,
             door_clear_depth_m: 1.2,
             extra_door_probability: 0.5,
-            thresholds: true,
+            thresholds: false,
             threshold_height_m: 0.02,
             low_obstacles: false,
             low_obstacles_per_room: 1,

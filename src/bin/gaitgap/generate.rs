@@ -19,6 +19,12 @@ pub enum ScenesCommand {
         /// Output folder (one sub-folder per scene).
         #[arg(long)]
         out: PathBuf,
+        /// Put a 2 cm threshold across every doorway (the Go2 trot trips on them).
+        #[arg(long)]
+        thresholds: bool,
+        /// Add low obstacles (5–15 cm) to the rooms.
+        #[arg(long)]
+        low_obstacles: bool,
     },
 }
 
@@ -42,11 +48,22 @@ pub enum EpisodesCommand {
 }
 
 pub fn scenes(command: &ScenesCommand) -> anyhow::Result<()> {
-    let ScenesCommand::Generate { seed, count, out } = command;
+    let ScenesCommand::Generate {
+        seed,
+        count,
+        out,
+        thresholds,
+        low_obstacles,
+    } = command;
     if *count == 0 {
         anyhow::bail!("--count must be at least 1");
     }
-    let written = write_scenes(out, *seed, *count, &SceneGenConfig::default())?;
+    let config = SceneGenConfig {
+        thresholds: *thresholds,
+        low_obstacles: *low_obstacles,
+        ..SceneGenConfig::default()
+    };
+    let written = write_scenes(out, *seed, *count, &config)?;
     for path in written {
         println!("{}", path.display());
     }

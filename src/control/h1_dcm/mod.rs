@@ -381,6 +381,11 @@ impl Locomotion for H1Dcm {
         "h1-dcm"
     }
 
+    /// The double-support settle, then two steps so stepping is established before the first action.
+    fn settle_s(&self) -> f64 {
+        self.config.settle_time + 2.0 * self.config.step_time
+    }
+
     fn reset(&mut self, state: &RobotState) {
         self.ramp.reset();
         self.drift = Vector2::zeros();
