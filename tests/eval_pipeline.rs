@@ -13,7 +13,10 @@ use gaitgap::scenegen::SceneLabels;
 use nalgebra::Point3;
 
 fn builtin_episodes() -> PathBuf {
-    common::paths().scenes_dir().join("episodes").join("demo.json.gz")
+    common::paths()
+        .scenes_dir()
+        .join("episodes")
+        .join("demo.json.gz")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -23,7 +26,13 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn config(robot: &str, mode: ExecutionMode, episodes: &Path, out: &Path, limit: Option<usize>) -> EvalConfig {
+fn config(
+    robot: &str,
+    mode: ExecutionMode,
+    episodes: &Path,
+    out: &Path,
+    limit: Option<usize>,
+) -> EvalConfig {
     EvalConfig {
         robot: robot.to_string(),
         mode,
@@ -46,62 +55,143 @@ fn csv_without_timings(dir: &Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("episodes.csv"))
         .expect("episodes.csv")
         .lines()
-        .map(|line| line.rsplit_once(',').map_or(line, |(head, _)| head).to_string())
+        .map(|line| {
+            line.rsplit_once(',')
+                .map_or(line, |(head, _)| head)
+                .to_string()
+        })
         .collect()
 }
 
 #[test]
 fn oracle_in_flash_succeeds_on_every_builtin_episode() {
     let out = scratch("flash");
-    let summary = run(&config("h1", ExecutionMode::Flash, &builtin_episodes(), &out, None));
+    let summary = run(&config(
+        "h1",
+        ExecutionMode::Flash,
+        &builtin_episodes(),
+        &out,
+        None,
+    ));
     let a = &summary.aggregate;
     assert_eq!(a.episodes, 20);
-    assert_eq!(a.vln_ce.sr.rate, 1.0, "VLN-CE SR {:?}, terminations {:?}", a.vln_ce.sr, a.terminations);
+    assert_eq!(
+        a.vln_ce.sr.rate, 1.0,
+        "VLN-CE SR {:?}, terminations {:?}",
+        a.vln_ce.sr, a.terminations
+    );
     assert_eq!(a.terminations.stop, 20);
-    let results: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("results.json")).expect("json");
+    let results: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("results.json")).expect("results.json"),
+    )
+    .expect("json");
     assert_eq!(results["config"]["exec"], "flash");
     assert_eq!(results["versions"]["mujoco"], "4.0.1");
-    assert!(results["aggregate"]["vln_pe"]["sr"]["rate"].as_f64().is_some());
+    assert!(results["aggregate"]["vln_pe"]["sr"]["rate"]
+        .as_f64()
+        .is_some());
 }
 
 #[test]
 fn go2_closed_loop_oracle_meets_the_success_and_fall_targets() {
     let out = scratch("go2");
-    let summary = run(&config("go2", ExecutionMode::ClosedLoop, &builtin_episodes(), &out, None));
+    let summary = run(&config(
+        "go2",
+        ExecutionMode::ClosedLoop,
+        &builtin_episodes(),
+        &out,
+        None,
+    ));
     let a = &summary.aggregate;
-    assert!(a.vln_ce.sr.rate >= 0.95, "Go2 SR {:?}; terminations {:?}", a.vln_ce.sr, a.terminations);
+    assert!(
+        a.vln_ce.sr.rate >= 0.95,
+        "Go2 SR {:?}; terminations {:?}",
+        a.vln_ce.sr,
+        a.terminations
+    );
     assert!(a.fall_rate.rate <= 0.02, "Go2 FR {:?}", a.fall_rate);
 }
 
 #[test]
 fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
     let (a, b) = (scratch("det-a"), scratch("det-b"));
-    let first = run(&config("go2", ExecutionMode::ClosedLoop, &builtin_episodes(), &a, Some(2)));
+    let first = run(&config(
+        "go2",
+        ExecutionMode::ClosedLoop,
+        &builtin_episodes(),
+        &a,
+        Some(2),
+    ));
     assert_eq!((first.run_now, first.resumed), (2, 0));
-    let again = run(&config("go2", ExecutionMode::ClosedLoop, &builtin_episodes(), &a, Some(2)));
-    assert_eq!((again.run_now, again.resumed), (0, 2), "a finished run does no work");
-    run(&config("go2", ExecutionMode::ClosedLoop, &builtin_episodes(), &b, Some(2)));
+    let again = run(&config(
+        "go2",
+        ExecutionMode::ClosedLoop,
+        &builtin_episodes(),
+        &a,
+        Some(2),
+    ));
+    assert_eq!(
+        (again.run_now, again.resumed),
+        (0, 2),
+        "a finished run does no work"
+    );
+    run(&config(
+        "go2",
+        ExecutionMode::ClosedLoop,
+        &builtin_episodes(),
+        &b,
+        Some(2),
+    ));
     assert_eq!(csv_without_timings(&a), csv_without_timings(&b));
     // Extending the limit runs only the missing episode.
-    let more = run(&config("go2", ExecutionMode::ClosedLoop, &builtin_episodes(), &a, Some(3)));
+    let more = run(&config(
+        "go2",
+        ExecutionMode::ClosedLoop,
+        &builtin_episodes(),
+        &a,
+        Some(3),
+    ));
     assert_eq!((more.run_now, more.resumed), (1, 2));
     // Another configuration into the same folder is refused.
-    let err = evaluate(&common::paths(), &config("h1", ExecutionMode::Flash, &builtin_episodes(), &a, Some(2)), &mut |_| {})
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("another configuration") && err.contains("robot"), "{err}");
+    let err = evaluate(
+        &common::paths(),
+        &config(
+            "h1",
+            ExecutionMode::ClosedLoop,
+            &builtin_episodes(),
+            &a,
+            Some(2),
+        ),
+        &mut |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("another configuration") && err.contains("robot"),
+        "{err}"
+    );
 }
 
 #[test]
 fn matterport_episodes_fail_per_episode_with_scene_not_found() {
     let out = scratch("mp3d");
-    let file = common::paths().root.join("tests/data/episodes/vlnce_sample.json");
+    let file = common::paths()
+        .root
+        .join("tests/data/episodes/vlnce_sample.json");
     let summary = run(&config("go2", ExecutionMode::Flash, &file, &out, None));
-    assert_eq!(summary.aggregate.terminations.error, summary.aggregate.episodes);
+    assert_eq!(
+        summary.aggregate.terminations.error,
+        summary.aggregate.episodes
+    );
     let csv = std::fs::read_to_string(out.join("episodes.csv")).expect("csv");
-    assert!(csv.contains("scene not found: `mp3d/2azQ1b91cZZ/2azQ1b91cZZ.glb`"), "{csv}");
-    assert!(csv.contains("scenes/2azQ1b91cZZ/scene.xml"), "says where it looked: {csv}");
+    assert!(
+        csv.contains("scene not found: `mp3d/2azQ1b91cZZ/2azQ1b91cZZ.glb`"),
+        "{csv}"
+    );
+    assert!(
+        csv.contains("scenes/2azQ1b91cZZ/scene.xml"),
+        "says where it looked: {csv}"
+    );
 }
 
 #[test]
@@ -126,17 +216,39 @@ fn infeasible_episodes_are_refused_one_by_one_and_the_others_run() {
         .expect("episode")
     };
     // The outer walls' outer faces are the labelled bounds; 5 cm inside them is the middle of a 10 cm wall.
-    let labels = SceneLabels::load(common::paths().scenes_dir().join(good.scene_id())).expect("labels");
+    let labels =
+        SceneLabels::load(common::paths().scenes_dir().join(good.scene_id())).expect("labels");
     let (min, max) = (labels.bounds.min_xy, labels.bounds.max_xy);
     let in_wall = Point3::new(min[0] + 0.05, 0.5 * (min[1] + max[1]), 0.0);
     let inside_wall = rebuild(in_wall, good.goal_position(), 901);
     let unreachable = rebuild(good.start_position(), Point3::new(-100.0, -100.0, 0.0), 902);
     let file = dir.join("bad.json");
-    save(&file, &[good.clone(), inside_wall, unreachable], loaded.vocab.as_ref()).expect("save");
-    let summary = run(&config("go2", ExecutionMode::Flash, &file, &dir.join("out"), None));
-    assert_eq!(summary.aggregate.terminations.stop, 1, "{:?}", summary.aggregate.terminations);
+    save(
+        &file,
+        &[good.clone(), inside_wall, unreachable],
+        loaded.vocab.as_ref(),
+    )
+    .expect("save");
+    let summary = run(&config(
+        "go2",
+        ExecutionMode::Flash,
+        &file,
+        &dir.join("out"),
+        None,
+    ));
+    assert_eq!(
+        summary.aggregate.terminations.stop, 1,
+        "{:?}",
+        summary.aggregate.terminations
+    );
     assert_eq!(summary.aggregate.terminations.error, 2);
     let csv = std::fs::read_to_string(dir.join("out/episodes.csv")).expect("csv");
-    assert!(csv.contains("bad.json: episode #1 (id 901): field `start_position`"), "{csv}");
-    assert!(csv.contains("bad.json: episode #2 (id 902): field `goals[0].position`"), "{csv}");
+    assert!(
+        csv.contains("bad.json: episode #1 (id 901): field `start_position`"),
+        "{csv}"
+    );
+    assert!(
+        csv.contains("bad.json: episode #2 (id 902): field `goals[0].position`"),
+        "{csv}"
+    );
 }
