@@ -109,7 +109,6 @@ fn h1_one_turn_left_is_15_degrees_within_3() {
 }
 
 #[test]
-#[ignore = "known failure (issue 3 open): the H1 falls by the roll rule during the 8th closed-loop TURN_LEFT"]
 fn h1_40_forward_then_24_left_without_falling() {
     forty_forward_then_24_left("h1", 0.5);
 }

@@ -86,6 +86,19 @@ pub struct ClosedLoopConfig {
     /// to `min_speed_m_s`), a settle and a restart every 0.25 m; cross-track and heading errors are still closed
     /// while walking, and an overshoot is closed by the next action.
     pub pass_through_forward: bool,
+    /// Stride filter on the measured position [s] (default 0.0: off, the raw base position is used). When > 0, the
+    /// P law and the done checks use `mean(p over the last pose_filter_s) + (p(t) − p(t − pose_filter_s)) / 2`
+    /// instead of p(t): a moving average with its constant-velocity lag added back, so steady walking is tracked
+    /// without lag while a periodic sway whose period is `pose_filter_s` (a stepping biped's stride, two steps)
+    /// cancels exactly. Without it a stepping robot's ±4 cm sway makes the loop chase its own sway (alternating
+    /// forward/backward and lateral commands) and the 5 cm tolerance is met only by chance. The reported
+    /// `ActionOutcome` errors always use the raw pose.
+    pub pose_filter_s: f64,
+    /// Forward and lateral speed per metre of position error while holding position during TURN actions [1/s]
+    /// (default: unset, `position_gain` forward and `lateral_gain` lateral). A robot whose velocity lags its
+    /// command (~0.5 s for a stepping biped) oscillates back and forth around the goal under a stiff hold; a soft
+    /// one still closes a small error within the turn's settle.
+    pub turn_position_gain: Option<f64>,
 }
 
 impl Default for ClosedLoopConfig {
@@ -108,6 +121,8 @@ impl Default for ClosedLoopConfig {
             settle_s: 0.2,
             timeout_s: 8.0,
             pass_through_forward: false,
+            pose_filter_s: 0.0,
+            turn_position_gain: None,
         }
     }
 }
@@ -205,14 +220,20 @@ impl ExecutorConfig {
             ("closed_loop.yaw_gain", c.yaw_gain),
             ("closed_loop.min_yaw_rate_rad_s", c.min_yaw_rate_rad_s),
             ("closed_loop.settle_s", c.settle_s),
+            ("closed_loop.pose_filter_s", c.pose_filter_s),
             ("vlnpe.forward_speed_m_s", self.vlnpe.forward_speed_m_s),
             ("vlnpe.yaw_rate_rad_s", self.vlnpe.yaw_rate_rad_s),
         ];
-        if let Some(gain) = c.forward_lateral_gain {
-            if !(gain.is_finite() && gain >= 0.0) {
-                return Err(format!(
-                    "`closed_loop.forward_lateral_gain` = {gain} must be a finite number >= 0"
-                ));
+        for (key, gain) in [
+            ("forward_lateral_gain", c.forward_lateral_gain),
+            ("turn_position_gain", c.turn_position_gain),
+        ] {
+            if let Some(gain) = gain {
+                if !(gain.is_finite() && gain >= 0.0) {
+                    return Err(format!(
+                        "`closed_loop.{key}` = {gain} must be a finite number >= 0"
+                    ));
+                }
             }
         }
         for (key, value) in positive {
@@ -307,6 +328,8 @@ pub struct ActionExecutor {
     /// Last closed-loop command and its sim time, for the acceleration limits (carried across actions).
     last_command: VelocityCommand,
     last_time: Option<f64>,
+    /// Recent measured positions (sim time, x, y) for `pose_filter_s`, oldest first.
+    history: std::collections::VecDeque<(f64, f64, f64)>,
 }
 
 fn with_minimum(value: f64, minimum: f64, maximum: f64) -> f64 {
@@ -322,6 +345,39 @@ impl ActionExecutor {
             active: None,
             last_command: VelocityCommand::ZERO,
             last_time: None,
+            history: std::collections::VecDeque::new(),
+        }
+    }
+
+    /// The measured pose with the stride filter of `pose_filter_s` applied to its position (the raw pose when off).
+    fn filtered_pose(&mut self, state: &RobotState) -> Pose2 {
+        let here = Pose2::of_base(state);
+        let window = self.config.closed_loop.pose_filter_s;
+        if window <= 0.0 {
+            return here;
+        }
+        if self
+            .history
+            .back()
+            .is_some_and(|&(t, _, _)| state.time < t)
+        {
+            self.history.clear();
+        }
+        self.history.push_back((state.time, here.x, here.y));
+        // Keep one sample at or before the start of the window.
+        while self.history.len() > 1 && self.history[1].0 <= state.time - window + 1e-9 {
+            self.history.pop_front();
+        }
+        let n = self.history.len() as f64;
+        let (sx, sy) = self
+            .history
+            .iter()
+            .fold((0.0, 0.0), |(sx, sy), &(_, x, y)| (sx + x, sy + y));
+        let &(_, x0, y0) = self.history.front().unwrap_or(&(state.time, here.x, here.y));
+        Pose2 {
+            x: sx / n + 0.5 * (here.x - x0),
+            y: sy / n + 0.5 * (here.y - y0),
+            yaw: here.yaw,
         }
     }
 
@@ -336,6 +392,7 @@ impl ActionExecutor {
         self.active = None;
         self.last_command = VelocityCommand::ZERO;
         self.last_time = None;
+        self.history.clear();
     }
 
     /// Limits how fast the closed-loop command changes.
@@ -435,7 +492,7 @@ impl ActionExecutor {
             }
             ExecutionMode::ClosedLoop => {
                 let c = self.config.closed_loop;
-                let here = Pose2::of_base(state);
+                let here = self.filtered_pose(state);
                 let (dx_world, dy_world) = (self.goal.x - here.x, self.goal.y - here.y);
                 let (s, co) = here.yaw.sin_cos();
                 let along = co * dx_world + s * dy_world;
@@ -465,8 +522,13 @@ impl ActionExecutor {
                 }
                 // The minimum speed beats walking dead-bands on FORWARD; during a TURN it would make the robot chase
                 // its own sway back and forth, so position is held with the plain P law there.
+                let turn_gain = match active.action {
+                    DiscreteAction::Forward => None,
+                    _ => c.turn_position_gain,
+                };
                 let vx = if active.action != DiscreteAction::Forward {
-                    (c.position_gain * along).clamp(-c.max_speed_m_s, c.max_speed_m_s)
+                    (turn_gain.unwrap_or(c.position_gain) * along)
+                        .clamp(-c.max_speed_m_s, c.max_speed_m_s)
                 } else if along.abs() > 0.5 * c.position_tolerance_m {
                     with_minimum(c.position_gain * along, c.min_speed_m_s, c.max_speed_m_s)
                 } else {
@@ -474,7 +536,7 @@ impl ActionExecutor {
                 };
                 let lateral_gain = match (active.action, c.forward_lateral_gain) {
                     (DiscreteAction::Forward, Some(gain)) => gain,
-                    _ => c.lateral_gain,
+                    _ => turn_gain.unwrap_or(c.lateral_gain),
                 };
                 let vy = (lateral_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
                 // Steer toward the goal line while driving forward (at most 15° off the goal heading).
@@ -578,6 +640,58 @@ mod tests {
             panic!()
         };
         assert!((cmd.wz + 0.15).abs() < 1e-9, "{cmd:?}");
+    }
+
+    #[test]
+    fn pose_filter_cancels_a_stride_periodic_sway_but_tracks_steady_motion() {
+        let mut config = ExecutorConfig::default();
+        config.closed_loop.pose_filter_s = 0.8;
+        let mut executor = ActionExecutor::new(config);
+        // Walking at 0.3 m/s along x with a ±4 cm lateral sway of period 0.8 s, sampled at 250 Hz.
+        let pose_at = |t: f64| (0.3 * t, 0.04 * (std::f64::consts::TAU * t / 0.8).sin());
+        executor.reset(&state_at(0.0, 0.0, 0.0, 0.0));
+        let mut filtered = Pose2::default();
+        for k in 0..=500 {
+            let t = k as f64 * 0.004;
+            let (x, y) = pose_at(t);
+            filtered = executor.filtered_pose(&state_at(x, y, 0.0, t));
+        }
+        let (x, y) = pose_at(2.0);
+        assert!((filtered.x - x).abs() < 2e-3, "{filtered:?} vs x {x}");
+        assert!(filtered.y.abs() < 2e-3 && y.abs() < 1e-9, "{filtered:?}");
+        // Off by default: the raw pose.
+        let mut raw = ActionExecutor::new(ExecutorConfig::default());
+        assert_eq!(raw.filtered_pose(&state_at(0.1, 0.04, 0.2, 1.0)), Pose2 { x: 0.1, y: 0.04, yaw: 0.2 });
+    }
+
+    #[test]
+    fn turn_position_gain_softens_the_position_hold_of_turns_only() {
+        let mut config = ExecutorConfig::default();
+        config.closed_loop.turn_position_gain = Some(0.5);
+        config.closed_loop.max_accel_m_s2 = 100.0;
+        let start = state_at(0.0, 0.0, 0.0, 0.0);
+        let mut executor = ActionExecutor::new(config);
+        executor.reset(&start);
+        executor.begin(DiscreteAction::TurnLeft, &start);
+        // 0.1 m behind and 0.1 m to the right of the goal, 1 s later.
+        let ExecutorStep::Drive(cmd) = executor.tick(&state_at(-0.1, -0.1, 0.0, 1.0)) else {
+            panic!()
+        };
+        assert!((cmd.vx - 0.05).abs() < 1e-9 && (cmd.vy - 0.05).abs() < 1e-9, "{cmd:?}");
+        // FORWARD keeps `position_gain`.
+        let mut executor = ActionExecutor::new(config);
+        executor.reset(&start);
+        executor.begin(DiscreteAction::Forward, &start);
+        let ExecutorStep::Drive(cmd) = executor.tick(&state_at(0.0, 0.0, 0.0, 1.0)) else {
+            panic!()
+        };
+        assert!((cmd.vx - 0.375).abs() < 1e-9, "{cmd:?}");
+        let mut bad = ExecutorConfig::default();
+        bad.closed_loop.turn_position_gain = Some(-1.0);
+        assert!(bad.validate().is_err());
+        bad.closed_loop.turn_position_gain = None;
+        bad.closed_loop.pose_filter_s = f64::NAN;
+        assert!(bad.validate().is_err());
     }
 
     #[test]
