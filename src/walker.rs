@@ -113,7 +113,7 @@ impl Walker {
         session_options.decimation = gait_config.decimation();
         let session = Session::start(paths, &session_options)?;
         let gait = gait_config.build(&session.robot)?;
-        let safety_config = match options.safety.clone() {
+        let safety_config = match options.safety {
             Some(config) => config,
             None => SafetyConfig::for_robot(&session.robot.config.name)?,
         };

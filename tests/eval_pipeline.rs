@@ -197,7 +197,7 @@ fn matterport_episodes_fail_per_episode_with_scene_not_found() {
 #[test]
 fn infeasible_episodes_are_refused_one_by_one_and_the_others_run() {
     let dir = scratch("bad");
-    let loaded = load(&builtin_episodes()).expect("built-in episodes");
+    let loaded = load(builtin_episodes()).expect("built-in episodes");
     let good = &loaded.episodes[0];
     let rebuild = |start: Point3<f64>, goal: Point3<f64>, id: u64| {
         Episode::new_generated(

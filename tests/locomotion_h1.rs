@@ -249,7 +249,7 @@ fn a_15_degree_yaw_rate_pulse_turns_15_plus_minus_3_degrees() -> TestResult {
         command: VelocityCommand {
             vx: 0.0,
             vy: 0.0,
-            wz: 0.5236,
+            wz: std::f64::consts::FRAC_PI_6,
         },
         window: Some((2.0, 2.5)),
         duration: 5.5,

@@ -356,11 +356,7 @@ impl ActionExecutor {
         if window <= 0.0 {
             return here;
         }
-        if self
-            .history
-            .back()
-            .is_some_and(|&(t, _, _)| state.time < t)
-        {
+        if self.history.back().is_some_and(|&(t, _, _)| state.time < t) {
             self.history.clear();
         }
         self.history.push_back((state.time, here.x, here.y));
@@ -373,7 +369,10 @@ impl ActionExecutor {
             .history
             .iter()
             .fold((0.0, 0.0), |(sx, sy), &(_, x, y)| (sx + x, sy + y));
-        let &(_, x0, y0) = self.history.front().unwrap_or(&(state.time, here.x, here.y));
+        let &(_, x0, y0) = self
+            .history
+            .front()
+            .unwrap_or(&(state.time, here.x, here.y));
         Pose2 {
             x: sx / n + 0.5 * (here.x - x0),
             y: sy / n + 0.5 * (here.y - y0),
@@ -661,7 +660,14 @@ mod tests {
         assert!(filtered.y.abs() < 2e-3 && y.abs() < 1e-9, "{filtered:?}");
         // Off by default: the raw pose.
         let mut raw = ActionExecutor::new(ExecutorConfig::default());
-        assert_eq!(raw.filtered_pose(&state_at(0.1, 0.04, 0.2, 1.0)), Pose2 { x: 0.1, y: 0.04, yaw: 0.2 });
+        assert_eq!(
+            raw.filtered_pose(&state_at(0.1, 0.04, 0.2, 1.0)),
+            Pose2 {
+                x: 0.1,
+                y: 0.04,
+                yaw: 0.2
+            }
+        );
     }
 
     #[test]
@@ -677,7 +683,10 @@ mod tests {
         let ExecutorStep::Drive(cmd) = executor.tick(&state_at(-0.1, -0.1, 0.0, 1.0)) else {
             panic!()
         };
-        assert!((cmd.vx - 0.05).abs() < 1e-9 && (cmd.vy - 0.05).abs() < 1e-9, "{cmd:?}");
+        assert!(
+            (cmd.vx - 0.05).abs() < 1e-9 && (cmd.vy - 0.05).abs() < 1e-9,
+            "{cmd:?}"
+        );
         // FORWARD keeps `position_gain`.
         let mut executor = ActionExecutor::new(config);
         executor.reset(&start);

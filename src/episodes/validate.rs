@@ -349,7 +349,7 @@ mod tests {
     fn good() -> Value {
         json!({
             "episode_id": 17, "trajectory_id": 4, "scene_id": "mp3d/2azQ1b91cZZ/2azQ1b91cZZ.glb",
-            "start_position": [1.0, 0.2, -3.0], "start_rotation": [0.0, 0.7071068, 0.0, 0.7071068],
+            "start_position": [1.0, 0.2, -3.0], "start_rotation": [0.0, std::f64::consts::FRAC_1_SQRT_2, 0.0, std::f64::consts::FRAC_1_SQRT_2],
             "info": {"geodesic_distance": 7.5},
             "goals": [{"position": [4.0, 0.2, -8.0], "radius": 3.0}],
             "reference_path": [[1.0, 0.2, -3.0], [4.0, 0.2, -8.0]],

@@ -167,9 +167,7 @@ impl StuckDetector {
             return None;
         }
         let current = Sample { time_s, xy, yaw };
-        let Some(previous) = self.previous.replace(current) else {
-            return None;
-        };
+        let previous = self.previous.replace(current)?;
         let dt = time_s - previous.time_s;
         if dt < 0.0 {
             self.reset();

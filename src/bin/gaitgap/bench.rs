@@ -18,6 +18,86 @@ use crate::stand::stand_ticks;
 pub enum BenchCommand {
     /// Bridge ticks per second (H1 standing) per wait strategy, against an in-process Python loop.
     Bridge(BridgeArgs),
+    /// Gait controller compute per control tick (median, p99) while walking through the bridge.
+    Controller(ControllerArgs),
+}
+
+#[derive(clap::Args)]
+pub struct ControllerArgs {
+    /// Robots to measure.
+    #[arg(long, default_values_t = vec!["go2".to_string(), "h1".to_string()])]
+    robot: Vec<String>,
+    /// Sim time to walk at 0.5 m/s [s].
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct ControllerRow {
+    robot: String,
+    gait: &'static str,
+    ticks: usize,
+    median_us: f64,
+    p99_us: f64,
+    max_us: f64,
+}
+
+fn controller(args: &ControllerArgs) -> anyhow::Result<()> {
+    use gaitgap::control::gait::GaitConfig;
+    use gaitgap::control::VelocityCommand;
+    use gaitgap::robot::RobotConfig;
+    let paths = ProjectPaths::discover();
+    let mut rows = Vec::new();
+    for robot in &args.robot {
+        let gait_config =
+            GaitConfig::load_for(&RobotConfig::load_named(&paths.robots_dir(), robot)?)?;
+        let mut options = SessionOptions::new(robot);
+        options.decimation = gait_config.decimation();
+        let mut session = Session::start(&paths, &options)?;
+        let mut gait = gait_config.build(&session.robot)?;
+        let mut command = session.robot.new_command();
+        gait.reset(session.state());
+        let dt = session.control_dt();
+        let walk = VelocityCommand {
+            vx: 0.5,
+            ..VelocityCommand::ZERO
+        };
+        let ticks = (args.seconds / dt).round() as usize;
+        let mut micros = Vec::with_capacity(ticks);
+        for _ in 0..ticks {
+            let start = std::time::Instant::now();
+            gait.update(session.state(), walk, dt, &mut command);
+            micros.push(start.elapsed().as_secs_f64() * 1e6);
+            session.step(&command)?;
+        }
+        session.close()?;
+        micros.sort_by(f64::total_cmp);
+        let at = |q: f64| micros[((micros.len() - 1) as f64 * q).round() as usize];
+        rows.push(ControllerRow {
+            robot: robot.clone(),
+            gait: gait.name(),
+            ticks,
+            median_us: at(0.5),
+            p99_us: at(0.99),
+            max_us: at(1.0),
+        });
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&rows)?);
+    } else {
+        println!("| robot | gait | ticks | median µs | p99 µs | max µs |");
+        println!("|---|---|---|---|---|---|");
+        for r in &rows {
+            println!(
+                "| {} | {} | {} | {:.2} | {:.2} | {:.1} |",
+                r.robot, r.gait, r.ticks, r.median_us, r.p99_us, r.max_us
+            );
+        }
+    }
+    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -172,7 +252,10 @@ fn through_bridge(
 }
 
 pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
-    let BenchCommand::Bridge(args) = which;
+    let args = match which {
+        BenchCommand::Bridge(args) => args,
+        BenchCommand::Controller(args) => return controller(args),
+    };
     let paths = ProjectPaths::discover();
     let cpus = cpu_count();
     let mut placements = Vec::new();

@@ -9,6 +9,8 @@ use gaitgap::metrics::MetricsConfig;
 use gaitgap::paths::ProjectPaths;
 use serde::Serialize;
 
+use crate::eval::{table_cells, Variant};
+
 /// Options of `gaitgap demo`.
 #[derive(clap::Args)]
 pub struct DemoArgs {
@@ -90,15 +92,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     for row in &rows {
         let a = &row.summary.aggregate;
         println!(
-            "| {} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            "| {} | {} | {:.1} | {:.1} | {:.1} |",
             row.embodiment,
-            a.vln_pe.ne_m.mean,
-            100.0 * a.fall_rate.rate,
-            100.0 * a.stuck_rate.rate,
-            100.0 * a.vln_pe.os.rate,
-            100.0 * a.vln_pe.sr.rate,
-            100.0 * a.vln_pe.spl.mean,
-            100.0 * a.vln_pe.ndtw.mean,
+            table_cells(a, Variant::VlnPe),
             100.0 * a.vln_ce.sr.rate,
             100.0 * a.vln_ce.spl.mean,
             row.summary.episodes_per_minute,

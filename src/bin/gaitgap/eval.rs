@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use gaitgap::eval::{evaluate, EvalConfig, EvalSummary, PolicyKind, Progress};
-use gaitgap::metrics::MetricsConfig;
+use gaitgap::metrics::{Aggregate, MetricsConfig};
 use gaitgap::paths::ProjectPaths;
 
 use crate::walk::ExecArg;
@@ -78,11 +78,7 @@ fn progress_printer(quiet: bool) -> impl FnMut(&Progress) {
             String::new()
         };
         let width = 30;
-        let filled = if p.total == 0 {
-            width
-        } else {
-            width * p.done / p.total
-        };
+        let filled = (width * p.done).checked_div(p.total).unwrap_or(width);
         let bar = format!("{}{}", "#".repeat(filled), "-".repeat(width - filled));
         let last = p
             .last
@@ -105,6 +101,38 @@ fn progress_printer(quiet: bool) -> impl FnMut(&Progress) {
     }
 }
 
+/// Which metric definitions a table cell shows.
+#[derive(Clone, Copy)]
+pub enum Variant {
+    /// VLN-CE / habitat.
+    VlnCe,
+    /// VLN-PE.
+    VlnPe,
+}
+
+/// NE (m), FR, StR, OS, SR, SPL, nDTW (%) of one variant, in VLN-PE's column order, joined by ` | `.
+pub fn table_cells(a: &Aggregate, variant: Variant) -> String {
+    let (ne, os, sr, spl, ndtw) = match variant {
+        Variant::VlnCe => (
+            a.vln_ce.ne_m.mean,
+            a.vln_ce.os.rate,
+            a.vln_ce.sr.rate,
+            a.vln_ce.spl.mean,
+            a.vln_ce.ndtw.mean,
+        ),
+        Variant::VlnPe => (
+            a.vln_pe.ne_m.mean,
+            a.vln_pe.os.rate,
+            a.vln_pe.sr.rate,
+            a.vln_pe.spl.mean,
+            a.vln_pe.ndtw.mean,
+        ),
+    };
+    let percent = [a.fall_rate.rate, a.stuck_rate.rate, os, sr, spl, ndtw]
+        .map(|v| format!("{:.1}", 100.0 * v));
+    format!("{ne:.2} | {}", percent.join(" | "))
+}
+
 /// VLN-PE's layout (NE FR StR OS SR SPL) plus nDTW and TL, one row per variant.
 pub fn print_table(title: &str, summary: &EvalSummary) {
     let a = &summary.aggregate;
@@ -117,25 +145,13 @@ pub fn print_table(title: &str, summary: &EvalSummary) {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     println!(
-        "| VLN-CE | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} |",
-        a.vln_ce.ne_m.mean,
-        100.0 * a.fall_rate.rate,
-        100.0 * a.stuck_rate.rate,
-        100.0 * a.vln_ce.os.rate,
-        100.0 * a.vln_ce.sr.rate,
-        100.0 * a.vln_ce.spl.mean,
-        100.0 * a.vln_ce.ndtw.mean,
+        "| VLN-CE | {} | {:.2} |",
+        table_cells(a, Variant::VlnCe),
         a.vln_ce.tl_m.mean
     );
     println!(
-        "| VLN-PE | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} |",
-        a.vln_pe.ne_m.mean,
-        100.0 * a.fall_rate.rate,
-        100.0 * a.stuck_rate.rate,
-        100.0 * a.vln_pe.os.rate,
-        100.0 * a.vln_pe.sr.rate,
-        100.0 * a.vln_pe.spl.mean,
-        100.0 * a.vln_pe.ndtw.mean,
+        "| VLN-PE | {} | {:.2} |",
+        table_cells(a, Variant::VlnPe),
         a.vln_pe.tl_m.mean
     );
     let t = &a.terminations;
