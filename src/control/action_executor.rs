@@ -99,6 +99,13 @@ pub struct ClosedLoopConfig {
     /// command (~0.5 s for a stepping biped) oscillates back and forth around the goal under a stiff hold; a soft
     /// one still closes a small error within the turn's settle.
     pub turn_position_gain: Option<f64>,
+    /// With `pass_through_forward`: FORWARD is done once the along-track error minus this lead times the current
+    /// forward command is below `position_tolerance_m` [s] (default 0.0: off). A robot whose velocity lags its
+    /// command (~0.5 s for the stepping H1) coasts that far past the goal after the action ends; if a TURN follows,
+    /// its position hold must then walk back against the coasting motion while turning, and the H1 swayed into roll
+    /// falls. With the lead the robot coasts into the goal instead; a following FORWARD is unaffected (its goal is
+    /// still 0.25 m further on, goals accumulate from the previous goal).
+    pub pass_through_lead_s: f64,
 }
 
 impl Default for ClosedLoopConfig {
@@ -123,6 +130,7 @@ impl Default for ClosedLoopConfig {
             pass_through_forward: false,
             pose_filter_s: 0.0,
             turn_position_gain: None,
+            pass_through_lead_s: 0.0,
         }
     }
 }
@@ -221,6 +229,7 @@ impl ExecutorConfig {
             ("closed_loop.min_yaw_rate_rad_s", c.min_yaw_rate_rad_s),
             ("closed_loop.settle_s", c.settle_s),
             ("closed_loop.pose_filter_s", c.pose_filter_s),
+            ("closed_loop.pass_through_lead_s", c.pass_through_lead_s),
             ("vlnpe.forward_speed_m_s", self.vlnpe.forward_speed_m_s),
             ("vlnpe.yaw_rate_rad_s", self.vlnpe.yaw_rate_rad_s),
         ];
@@ -499,7 +508,8 @@ impl ActionExecutor {
                 let yaw_error = wrap_angle(self.goal.yaw - here.yaw);
                 if c.pass_through_forward
                     && active.action == DiscreteAction::Forward
-                    && along < c.position_tolerance_m
+                    && along - c.pass_through_lead_s * self.last_command.vx.max(0.0)
+                        < c.position_tolerance_m
                 {
                     return finish(self, false);
                 }
@@ -700,6 +710,38 @@ mod tests {
         assert!(bad.validate().is_err());
         bad.closed_loop.turn_position_gain = None;
         bad.closed_loop.pose_filter_s = f64::NAN;
+        assert!(bad.validate().is_err());
+    }
+
+    #[test]
+    fn pass_through_lead_ends_forward_early_by_the_commanded_speed() {
+        let mut config = ExecutorConfig::default();
+        config.closed_loop.pass_through_forward = true;
+        config.closed_loop.max_accel_m_s2 = 100.0;
+        config.closed_loop.max_speed_m_s = 0.3;
+        let start = state_at(0.0, 0.0, 0.0, 0.0);
+        let run = |lead: f64| {
+            let mut config = config;
+            config.closed_loop.pass_through_lead_s = lead;
+            let mut executor = ActionExecutor::new(config);
+            executor.reset(&start);
+            executor.begin(DiscreteAction::Forward, &start);
+            // Commanded 0.3 m/s on the first tick; 0.1 m short of the goal 1 s later.
+            assert!(matches!(
+                executor.tick(&state_at(0.0, 0.0, 0.0, 0.01)),
+                ExecutorStep::Drive(_)
+            ));
+            executor.tick(&state_at(0.15, 0.0, 0.0, 1.0))
+        };
+        // Off (default): 0.1 m along-track error keeps driving.
+        assert!(matches!(run(0.0), ExecutorStep::Drive(_)));
+        // 0.5 s × 0.3 m/s = 0.15 m lead: done.
+        let ExecutorStep::Done(outcome) = run(0.5) else {
+            panic!()
+        };
+        assert!(!outcome.timed_out && (outcome.position_error_m - 0.1).abs() < 1e-9);
+        let mut bad = ExecutorConfig::default();
+        bad.closed_loop.pass_through_lead_s = -0.1;
         assert!(bad.validate().is_err());
     }
 
