@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod nav;
 pub mod paths;
 pub mod policy;
+pub mod rng;
 pub mod robot;
 pub mod safety;
 pub mod scenegen;

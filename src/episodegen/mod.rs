@@ -14,7 +14,7 @@ use nalgebra::{Point2, Point3};
 use crate::episodes::{build_instruction_vocab, save, Episode, EpisodeFileError};
 use crate::nav::{grid_for_scene, GridPlanner, NavConfig, NavError};
 use crate::paths::ProjectPaths;
-use crate::scenegen::rng::Rng;
+use crate::rng::Rng;
 use crate::scenegen::{SceneGenError, SceneLabels};
 
 pub use instruction::describe_route;

@@ -3,6 +3,7 @@
 
 use super::{EpisodeContext, Observation, Policy, PolicyError};
 use crate::control::DiscreteAction;
+use crate::rng::Rng;
 
 /// Uniformly random movement actions.
 #[derive(Clone, Debug)]
@@ -10,7 +11,7 @@ pub struct RandomPolicy {
     seed: u64,
     /// Probability of STOP at each decision (default 0.02: about 50 actions on average, R2R's typical length).
     stop_probability: f64,
-    state: u64,
+    rng: Rng,
 }
 
 impl RandomPolicy {
@@ -19,21 +20,8 @@ impl RandomPolicy {
         RandomPolicy {
             seed,
             stop_probability: stop_probability.clamp(0.0, 1.0),
-            state: seed,
+            rng: Rng::from_seed(seed),
         }
-    }
-
-    /// SplitMix64: a fixed algorithm, so results never depend on a crate's version.
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
 
@@ -43,15 +31,15 @@ impl Policy for RandomPolicy {
     }
 
     fn reset(&mut self, episode: &EpisodeContext) -> Result<(), PolicyError> {
-        self.state = self.seed ^ (episode.index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        self.rng = Rng::for_stream(self.seed, episode.index as u32);
         Ok(())
     }
 
     fn act(&mut self, _observation: &Observation) -> Result<Vec<DiscreteAction>, PolicyError> {
-        if self.uniform() < self.stop_probability {
+        if self.rng.range(0.0, 1.0) < self.stop_probability {
             return Ok(vec![DiscreteAction::Stop]);
         }
-        let action = match self.next_u64() % 3 {
+        let action = match self.rng.below(3) {
             0 => DiscreteAction::Forward,
             1 => DiscreteAction::TurnLeft,
             _ => DiscreteAction::TurnRight,

@@ -15,8 +15,8 @@
 //! +y, turned about z) is always a multiple of π/2, so the geom written to the MJCF is the axis-aligned footprint.
 
 use super::layout::{Layout, PlannedDoor, Rect};
-use super::rng::Rng;
 use super::{RoomType, SceneGenConfig};
+use crate::rng::Rng;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Gap between a wall item's back and the wall face [m].

@@ -13,8 +13,8 @@
 //! (never below [`MIN_DOOR_CLEAR_DEPTH_M`] = 1.2 m) on both sides, [`DOOR_CLEAR_SIDE_MARGIN_M`] wider than the
 //! opening on each side, in which nothing is placed.
 
-use super::rng::Rng;
 use super::{RoomType, SceneGenConfig};
+use crate::rng::Rng;
 
 /// Wall thickness [m].
 pub const WALL_THICKNESS_M: f64 = 0.1;
@@ -548,7 +548,7 @@ mod tests {
         let cfg = SceneGenConfig::default();
         let mut out = Vec::new();
         for seed in 0..30u64 {
-            let mut rng = Rng::for_scene(seed, 0);
+            let mut rng = Rng::for_stream(seed, 0);
             if let Some(l) = (0..500).find_map(|_| plan(&mut rng, &cfg)) {
                 out.push(l);
             }

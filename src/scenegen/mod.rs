@@ -38,7 +38,6 @@ pub mod furniture;
 pub mod labels;
 pub mod layout;
 pub mod mjcf;
-pub mod rng;
 
 use std::path::{Path, PathBuf};
 
@@ -319,7 +318,7 @@ pub const MAX_LAYOUT_ATTEMPTS: u32 = 500;
 /// Plans scene `index` of `seed` (layout and furniture) without writing anything.
 pub fn plan(seed: u64, index: u32, config: &SceneGenConfig) -> SceneGenResult<ScenePlan> {
     config.validate()?;
-    let mut rng = rng::Rng::for_scene(seed, index);
+    let mut rng = crate::rng::Rng::for_stream(seed, index);
     let mut layout = None;
     for _ in 0..MAX_LAYOUT_ATTEMPTS {
         if let Some(l) = layout::plan(&mut rng, config) {

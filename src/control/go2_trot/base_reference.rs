@@ -6,8 +6,8 @@
 
 use nalgebra::{Rotation3, Vector2, Vector3};
 
-use super::leg_kinematics::wrap_angle;
 use crate::control::VelocityCommand;
+use crate::math::wrap_angle;
 
 /// Desired base position and heading in the world; level attitude at a fixed height.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -15,6 +15,7 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 
 use super::leg::{Leg, Side};
+use crate::math::wrap_angle;
 
 /// Joint angles of one leg [rad].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -140,11 +141,6 @@ impl LegGeometry {
     }
 }
 
-/// `angle` wrapped into [−π, π).
-pub fn wrap_angle(angle: f64) -> f64 {
-    (angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -244,20 +240,5 @@ mod tests {
                 "{target:?} -> {angles:?}"
             );
         }
-    }
-
-    #[test]
-    fn wrap_angle_stays_in_range() {
-        assert_relative_eq!(
-            wrap_angle(3.0 * std::f64::consts::PI),
-            -std::f64::consts::PI,
-            epsilon = 1e-12
-        );
-        assert_relative_eq!(wrap_angle(-0.5), -0.5);
-        assert_relative_eq!(
-            wrap_angle(7.0),
-            7.0 - std::f64::consts::TAU,
-            epsilon = 1e-12
-        );
     }
 }

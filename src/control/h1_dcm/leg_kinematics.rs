@@ -14,6 +14,8 @@
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 
+use crate::math::wrap_angle;
+
 /// Which leg.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
@@ -165,11 +167,6 @@ impl LegGeometry {
             ankle: -(hip_pitch + knee),
         }
     }
-}
-
-/// `angle` wrapped into [−π, π).
-fn wrap_angle(angle: f64) -> f64 {
-    (angle + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
 }
 
 #[cfg(test)]

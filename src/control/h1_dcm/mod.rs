@@ -37,6 +37,7 @@ pub use leg_kinematics::{LegAngles, LegGeometry, Side};
 pub use swing::SwingTrajectory;
 
 use crate::control::{Locomotion, VelocityCommand};
+use crate::math::wrap_angle;
 use crate::robot::{JointCommand, Robot, RobotState};
 
 /// Positions of the pitch joints (hip pitch, knee, ankle) in [`LegAngles::JOINTS`].
@@ -518,11 +519,6 @@ impl Locomotion for H1Dcm {
     }
 }
 
-/// `angle` wrapped into [−π, π).
-fn wrap_angle(angle: f64) -> f64 {
-    (angle + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -541,12 +537,5 @@ mod tests {
                 0.0
             );
         }
-    }
-
-    #[test]
-    fn wrap_angle_stays_in_range() {
-        assert!((wrap_angle(3.0 * std::f64::consts::PI) + std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_angle(0.3) - 0.3).abs() < 1e-12);
-        assert!((wrap_angle(-0.3 - 2.0 * std::f64::consts::PI) + 0.3).abs() < 1e-12);
     }
 }

@@ -1,5 +1,5 @@
-//! A tiny, self-contained PRNG (xoshiro256** seeded through SplitMix64), so generated scenes never depend on a
-//! crate's algorithm version: the same `(seed, index)` gives the same bytes on every build.
+//! A tiny, self-contained PRNG (xoshiro256** seeded through SplitMix64), so generated scenes, episodes and random
+//! policies never depend on a crate's algorithm version: the same `(seed, index)` gives the same stream on every build.
 
 /// One SplitMix64 step: advances `state` and returns the next output.
 pub fn splitmix64(state: &mut u64) -> u64 {
@@ -17,9 +17,9 @@ pub struct Rng {
 }
 
 impl Rng {
-    /// A generator for scene `index` of `seed`: the two are mixed so that neighbouring seeds and indices give
+    /// Stream `index` of `seed` (a scene, an episode): the two are mixed so that neighbouring seeds and indices give
     /// unrelated streams.
-    pub fn for_scene(seed: u64, index: u32) -> Rng {
+    pub fn for_stream(seed: u64, index: u32) -> Rng {
         let mut mix = seed;
         let a = splitmix64(&mut mix);
         let mut mix2 = a ^ (u64::from(index).wrapping_mul(0xD6E8_FEB8_6659_FD93));
@@ -117,19 +117,19 @@ mod tests {
     fn streams_are_reproducible_and_distinct() {
         let a: Vec<u64> = (0..8)
             .map({
-                let mut r = Rng::for_scene(7, 0);
+                let mut r = Rng::for_stream(7, 0);
                 move |_| r.next_u64()
             })
             .collect();
         let b: Vec<u64> = (0..8)
             .map({
-                let mut r = Rng::for_scene(7, 0);
+                let mut r = Rng::for_stream(7, 0);
                 move |_| r.next_u64()
             })
             .collect();
         let c: Vec<u64> = (0..8)
             .map({
-                let mut r = Rng::for_scene(7, 1);
+                let mut r = Rng::for_stream(7, 1);
                 move |_| r.next_u64()
             })
             .collect();
