@@ -10,7 +10,10 @@ use crate::bridge::{
     command_flags, BridgeError, Capacity, LinkOptions, SimLink, SimProgram, WaitStrategy,
 };
 use crate::paths::ProjectPaths;
-use crate::robot::{JointCommand, ModelInfo, Robot, RobotConfig, RobotError, RobotState};
+use crate::robot::{
+    CameraConfig, CameraFrame, CameraMount, JointCommand, ModelInfo, Robot, RobotConfig, RobotError,
+    RobotState,
+};
 
 /// A session failure.
 #[derive(Debug, thiserror::Error)]
@@ -50,6 +53,8 @@ pub struct SessionOptions {
     pub sim_cpu: Option<usize>,
     /// Forward the sim's stderr (default false; its tail is always kept for error messages).
     pub echo_sim_stderr: bool,
+    /// The egocentric camera (default none: no image regions, no GL context in the sim).
+    pub camera: Option<CameraConfig>,
 }
 
 impl SessionOptions {
@@ -65,6 +70,7 @@ impl SessionOptions {
             },
             sim_cpu: None,
             echo_sim_stderr: false,
+            camera: None,
         }
     }
 }
@@ -79,6 +85,7 @@ struct LaunchRequest<'a> {
     wait: &'static str,
     spin_budget_us: f64,
     cpu: Option<usize>,
+    camera: Option<&'a CameraConfig>,
 }
 
 fn wait_name(wait: WaitStrategy) -> (&'static str, f64) {
@@ -97,6 +104,7 @@ pub struct Session {
     link: SimLink,
     state: RobotState,
     decimation: u32,
+    camera: Option<(CameraConfig, CameraMount)>,
 }
 
 impl Session {
@@ -112,6 +120,9 @@ impl Session {
         if !scene.is_file() {
             return Err(SessionError::SceneNotFound { path: scene });
         }
+        if let Some(camera) = &options.camera {
+            camera.validate()?;
+        }
         let robot_path = config.mjcf_path();
         let (wait, spin_budget_us) = wait_name(options.wait);
         let launch = LaunchRequest {
@@ -122,6 +133,15 @@ impl Session {
             wait,
             spin_budget_us,
             cpu: options.sim_cpu,
+            camera: options.camera.as_ref(),
+        };
+        let capacity = match &options.camera {
+            Some(camera) => Capacity {
+                image_width: camera.width,
+                image_height: camera.height,
+                ..Capacity::default()
+            },
+            None => Capacity::default(),
         };
         let launch =
             serde_json::to_string(&launch).map_err(|e| SessionError::Invalid(e.to_string()))?;
@@ -135,12 +155,16 @@ impl Session {
                     echo_stderr: options.echo_sim_stderr,
                 },
                 wait: options.wait,
-                capacity: Capacity::default(),
+                capacity,
                 startup_timeout: Duration::from_secs(60),
                 tick_timeout: Duration::from_secs(10),
             },
         )?;
         let model = ModelInfo::from_handshake(link.handshake())?;
+        let camera = match &options.camera {
+            Some(camera) => Some((camera.clone(), CameraMount::find(&model, &camera.name)?)),
+            None => None,
+        };
         let robot = Robot::bind(config, model)?;
         let mut state = robot.new_state();
         robot.observe(link.state(), &mut state);
@@ -149,6 +173,7 @@ impl Session {
             link,
             state,
             decimation: options.decimation,
+            camera,
         })
     }
 
@@ -235,6 +260,58 @@ impl Session {
         let sim_state = self.link.step()?;
         self.robot.observe(sim_state, &mut self.state);
         Ok(&self.state)
+    }
+
+    /// Asks the sim to render the camera after the next step (or teleport); read it with [`Session::frame`].
+    pub fn request_frame(&mut self) -> Result<(), SessionError> {
+        if self.camera.is_none() {
+            return Err(SessionError::Invalid(
+                "a camera frame was requested but the session has no camera; set SessionOptions::camera".into(),
+            ));
+        }
+        self.link.command_mut().header.flags |= command_flags::RENDER;
+        Ok(())
+    }
+
+    /// The frame rendered with the latest state, if one was requested for it.
+    pub fn frame(&self) -> Result<Option<CameraFrame>, SessionError> {
+        let Some((config, mount)) = &self.camera else {
+            return Ok(None);
+        };
+        let sim = self.link.state();
+        if sim.header.image_tick != sim.header.tick {
+            return Ok(None);
+        }
+        let layout = self.link.segment().header().layout;
+        let pixels = config.width as usize * config.height as usize;
+        let mut rgb = vec![0u8; 3 * pixels];
+        self.link.segment().read_bytes(layout.rgb, &mut rgb)?;
+        let mut depth_bytes = vec![0u8; 4 * pixels];
+        self.link.segment().read_bytes(layout.depth, &mut depth_bytes)?;
+        let depth_m = depth_bytes
+            .chunks_exact(4)
+            .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        let body = mount.body_id;
+        let (p, q) = (&sim.xpos[3 * body..3 * body + 3], &sim.xquat[4 * body..4 * body + 4]);
+        let world_from_body = nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(p[0], p[1], p[2]),
+            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q[0], q[1], q[2], q[3],
+            )),
+        );
+        Ok(Some(CameraFrame {
+            time: sim.header.time,
+            intrinsics: config.intrinsics(),
+            rgb,
+            depth_m,
+            world_from_camera: world_from_body * mount.body_from_camera,
+        }))
+    }
+
+    /// The camera configuration, if the session has one.
+    pub fn camera(&self) -> Option<&CameraConfig> {
+        self.camera.as_ref().map(|(config, _)| config)
     }
 
     /// Stops the sim in order.

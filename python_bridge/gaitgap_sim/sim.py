@@ -25,6 +25,7 @@ import numpy as np
 
 import gaitgap_bridge as bridge
 
+from .camera import CameraError, EgoCamera, camera_handshake
 from .scene import compile_scene, home_qpos
 
 # Cumulative warning counts are cheap to publish but not free (about 1 us); refresh them every N ticks.
@@ -158,6 +159,7 @@ def handshake(model: mujoco.MjModel, jacobian_bodies: list[int]) -> dict:
         "sensors": sensors,
         "keyframes": keyframes,
         "jacobian_bodies": jacobian_bodies,
+        "cameras": camera_handshake(model),
     }
 
 
@@ -196,6 +198,10 @@ class Sim:
         self.jacobian_views = [state["body_jacobian"][i] for i in range(len(self.jacobian_bodies))]
         segment.bind(d.qpos, d.qvel, d.qfrc_bias, d.actuator_force, d.sensordata, d.xpos, d.xquat, d.ctrl,
                      m.actuator_biasprm)
+        self.camera = None
+        if launch.get("camera"):
+            rgb, depth = segment.image_views()
+            self.camera = EgoCamera(m, launch["camera"], rgb, depth)
         self.reset_home()
 
     def _free_joint_adr(self) -> int | None:
@@ -242,6 +248,7 @@ class Sim:
         segment = self.segment
         warning_stats = d.warning
         tick, warnings, busy = 0, 0, 0.0
+        image_tick = NEVER
         sizes = (m.nq, m.nv, m.nu, m.nbody, m.nsensordata, len(self.jacobian_bodies))
         mujoco.mj_step1(m, d)
         while True:
@@ -250,7 +257,7 @@ class Sim:
             if tick % WARNING_REFRESH_TICKS == 0:
                 warnings = sum(w.number for w in warning_stats)
             _, decimation, flags, base_pose, base_velocity_delta, friction = segment.exchange(
-                (tick, d.time, busy, *sizes, d.ncon, warnings, NEVER)
+                (tick, d.time, busy, *sizes, d.ncon, warnings, image_tick)
             )
             if flags & bridge.QUIT:
                 return
@@ -263,8 +270,13 @@ class Sim:
                 if decimation > 1:
                     mujoco.mj_step(m, d, nstep=decimation - 1)
             mujoco.mj_step1(m, d)
-            busy += time.perf_counter() - start
             tick += 1
+            if flags & bridge.RENDER:
+                if self.camera is None:
+                    raise LaunchError("a frame was requested but the launch configured no camera")
+                self.camera.render(d)
+                image_tick = tick
+            busy += time.perf_counter() - start
 
 
 def main(segment_name: str, parent_pid: int) -> int:
@@ -286,7 +298,7 @@ def main(segment_name: str, parent_pid: int) -> int:
     except ConnectionError as err:
         print(f"gaitgap_sim: {err}", file=sys.stderr)
         return 4
-    except (LaunchError, ValueError, FileNotFoundError) as err:
+    except (LaunchError, CameraError, ValueError, FileNotFoundError) as err:
         segment.write_error(str(err))
         print(f"gaitgap_sim: {err}", file=sys.stderr)
         return 2

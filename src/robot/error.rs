@@ -74,4 +74,8 @@ pub enum RobotError {
     /// The handshake JSON is malformed.
     #[error("cannot parse the sim's handshake: {0}")]
     Handshake(String),
+    /// The camera configuration or the model's camera is unusable.
+    #[error("camera: {0}")]
+    Camera(String),
 }
+

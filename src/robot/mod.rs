@@ -1,5 +1,6 @@
 //! Robots: configuration, the compiled model's names, name-based maps, and typed per-tick state.
 
+pub mod camera;
 pub mod config;
 pub mod error;
 pub mod joint_map;
@@ -8,6 +9,7 @@ pub mod model_info;
 pub mod robot;
 pub mod state;
 
+pub use camera::{CameraConfig, CameraFrame, CameraIntrinsics, CameraMount, CameraPreset};
 pub use config::{FootConfig, JointGains, RobotConfig, StandConfig};
 pub use error::RobotError;
 pub use joint_map::{ActuatedJoint, FreeJoint, JointMap};

@@ -84,6 +84,21 @@ pub struct KeyframeInfo {
     pub qpos: Vec<f64>,
 }
 
+/// A camera of the compiled model, fixed in a body.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub struct CameraInfo {
+    /// Camera name.
+    pub name: String,
+    /// Body it is fixed to.
+    pub body: String,
+    /// Position in that body [m].
+    pub pos: [f64; 3],
+    /// Orientation in that body (w, x, y, z); MuJoCo cameras look along their −z with +y up.
+    pub quat: [f64; 4],
+    /// Vertical field of view [deg] as configured for this run.
+    pub fovy_deg: f64,
+}
+
 /// Everything the sim publishes about the compiled scene + robot.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 pub struct ModelInfo {
@@ -119,6 +134,9 @@ pub struct ModelInfo {
     pub keyframes: Vec<KeyframeInfo>,
     /// Body ids whose Jacobians are published, in order.
     pub jacobian_bodies: Vec<usize>,
+    /// Cameras.
+    #[serde(default)]
+    pub cameras: Vec<CameraInfo>,
 }
 
 impl ModelInfo {

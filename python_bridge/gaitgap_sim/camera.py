@@ -1,0 +1,91 @@
+"""The egocentric camera: MuJoCo's offscreen renderer writing RGB and metric depth straight into the segment.
+
+Rendered only when a command carries the RENDER flag (a logged frame or a policy step), never every physics step.
+Cheap settings by default: shadows, reflections, skybox and multisampling off (about 5 ms instead of 35 ms a frame
+with Mesa's software renderer, ../docs/camera.md).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import mujoco
+import numpy as np
+
+HOW_TO_ENABLE_GL = (
+    "offscreen rendering needs EGL or OSMesa: install Debian's `libegl1 libegl-mesa0 libgl1-mesa-dri` (EGL, the "
+    "default) or `libosmesa6` and set MUJOCO_GL=osmesa; runs that log no camera frames need neither"
+)
+
+
+class CameraError(RuntimeError):
+    """The camera cannot be set up; the message says why and how to fix it."""
+
+
+def gl_backend() -> str:
+    """The OpenGL backend MuJoCo will use (the `MUJOCO_GL` the sim was started with)."""
+    return os.environ.get("MUJOCO_GL", "")
+
+
+class EgoCamera:
+    """One named model camera rendered at a fixed resolution into caller-owned arrays."""
+
+    def __init__(self, model: mujoco.MjModel, request: dict, rgb_out: np.ndarray, depth_out: np.ndarray):
+        name = request.get("name", "ego")
+        self.camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+        if self.camera_id < 0:
+            cameras = [model.camera(i).name for i in range(model.ncam)]
+            raise CameraError(f"the robot has no camera `{name}` (cameras in the model: {cameras or 'none'})")
+        width, height = int(request["width"]), int(request["height"])
+        if rgb_out.shape != (height, width, 3) or depth_out.shape != (height, width):
+            raise CameraError(
+                f"camera {width}x{height} does not match the segment's image regions {rgb_out.shape[1]}x{rgb_out.shape[0]}"
+            )
+        # MuJoCo cameras have square pixels and a vertical field of view; the request gives the horizontal one.
+        hfov = math.radians(float(request["hfov_deg"]))
+        model.cam_fovy[self.camera_id] = math.degrees(2.0 * math.atan(math.tan(hfov / 2.0) * height / width))
+        model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+        model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
+        cheap = bool(request.get("cheap", True))
+        if cheap:
+            model.vis.quality.offsamples = 0
+        try:
+            self.renderer = mujoco.Renderer(model, height, width)
+        except Exception as err:  # noqa: BLE001 - any GL failure gets the same how-to
+            backend = gl_backend() or "unset"
+            raise CameraError(f"cannot create an offscreen renderer (MUJOCO_GL={backend}): {err}; {HOW_TO_ENABLE_GL}") from None
+        if cheap:
+            flags = self.renderer.scene.flags
+            flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+            flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+        self.rgb_out = rgb_out
+        self.depth_out = depth_out
+
+    def render(self, data: mujoco.MjData) -> None:
+        """RGB then metric depth [m] of the current kinematics (call after mj_step1 / mj_forward)."""
+        renderer = self.renderer
+        renderer.update_scene(data, camera=self.camera_id)
+        renderer.render(out=self.rgb_out)
+        renderer.enable_depth_rendering()
+        renderer.render(out=self.depth_out)
+        renderer.disable_depth_rendering()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def camera_handshake(model: mujoco.MjModel) -> list[dict]:
+    """Every model camera: its body and pose in that body, so the policy process can place it in the world."""
+    cameras = []
+    for i in range(model.ncam):
+        body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.cam_bodyid[i])) or ""
+        cameras.append({
+            "name": model.camera(i).name,
+            "body": body,
+            "pos": [float(v) for v in model.cam_pos[i]],
+            "quat": [float(v) for v in model.cam_quat[i]],
+            "fovy_deg": float(model.cam_fovy[i]),
+        })
+    return cameras
