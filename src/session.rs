@@ -11,8 +11,8 @@ use crate::bridge::{
 };
 use crate::paths::ProjectPaths;
 use crate::robot::{
-    CameraConfig, CameraFrame, CameraMount, JointCommand, ModelInfo, Robot, RobotConfig, RobotError,
-    RobotState,
+    CameraConfig, CameraFrame, CameraMount, JointCommand, ModelInfo, Robot, RobotConfig,
+    RobotError, RobotState,
 };
 
 /// A session failure.
@@ -273,6 +273,20 @@ impl Session {
         Ok(())
     }
 
+    /// Renders the camera at the current state without advancing physics (a zero-step exchange: sim time and
+    /// the robot do not move). For frames a policy decides on.
+    pub fn render_now(&mut self, command: &JointCommand) -> Result<CameraFrame, SessionError> {
+        self.request_frame()?;
+        let sim_command = self.link.command_mut();
+        sim_command.header.decimation = 0;
+        self.robot.write_command(command, sim_command);
+        let sim_state = self.link.step()?;
+        self.robot.observe(sim_state, &mut self.state);
+        self.frame()?.ok_or_else(|| {
+            SessionError::Invalid("the sim did not render the requested frame".into())
+        })
+    }
+
     /// The frame rendered with the latest state, if one was requested for it.
     pub fn frame(&self) -> Result<Option<CameraFrame>, SessionError> {
         let Some((config, mount)) = &self.camera else {
@@ -287,13 +301,18 @@ impl Session {
         let mut rgb = vec![0u8; 3 * pixels];
         self.link.segment().read_bytes(layout.rgb, &mut rgb)?;
         let mut depth_bytes = vec![0u8; 4 * pixels];
-        self.link.segment().read_bytes(layout.depth, &mut depth_bytes)?;
+        self.link
+            .segment()
+            .read_bytes(layout.depth, &mut depth_bytes)?;
         let depth_m = depth_bytes
             .chunks_exact(4)
             .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]))
             .collect();
         let body = mount.body_id;
-        let (p, q) = (&sim.xpos[3 * body..3 * body + 3], &sim.xquat[4 * body..4 * body + 4]);
+        let (p, q) = (
+            &sim.xpos[3 * body..3 * body + 3],
+            &sim.xquat[4 * body..4 * body + 4],
+        );
         let world_from_body = nalgebra::Isometry3::from_parts(
             nalgebra::Translation3::new(p[0], p[1], p[2]),
             nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(

@@ -12,7 +12,9 @@ use crate::control::{
     ActionExecutor, ActionOutcome, ActionSizes, DiscreteAction, ExecutionMode, ExecutorConfig,
     ExecutorConfigError, ExecutorStep, Locomotion, Pose2, VelocityCommand,
 };
+use crate::log::LogError;
 use crate::paths::ProjectPaths;
+use crate::recorder::EpisodeRecorder;
 use crate::robot::{JointCommand, RobotConfig, RobotError, RobotState};
 use crate::safety::{SafetyConfig, SafetyError, SafetyMonitor, Termination};
 use crate::session::{Session, SessionError, SessionOptions};
@@ -35,6 +37,9 @@ pub enum WalkerError {
     /// The robot's `actions.toml` is invalid.
     #[error(transparent)]
     Executor(#[from] ExecutorConfigError),
+    /// The episode log could not be written.
+    #[error("MCAP log: {0}")]
+    Log(#[from] LogError),
 }
 
 /// How to start a walker.
@@ -87,6 +92,7 @@ pub struct Walker {
     trajectory: Vec<Point3<f64>>,
     termination: Option<Termination>,
     started: Instant,
+    recorder: Option<EpisodeRecorder>,
 }
 
 impl std::fmt::Debug for Walker {
@@ -129,6 +135,7 @@ impl Walker {
             trajectory: Vec::new(),
             termination: None,
             started: Instant::now(),
+            recorder: None,
         };
         walker.gait.reset(walker.session.state());
         let warmup_s = options.warmup_s.max(walker.gait.settle_s());
@@ -196,6 +203,30 @@ impl Walker {
         self.started.elapsed().as_secs_f64()
     }
 
+    /// Records the rest of the episode into `recorder` (ticks, frames, actions, falls and stuck events).
+    pub fn attach_recorder(&mut self, recorder: EpisodeRecorder) {
+        self.recorder = Some(recorder);
+    }
+
+    /// Detaches the recorder (to finish it with the episode's metrics).
+    pub fn take_recorder(&mut self) -> Option<EpisodeRecorder> {
+        self.recorder.take()
+    }
+
+    /// Records the frame a policy decides on, if the recorder wants decision frames: rendered at the current
+    /// state without advancing physics.
+    pub fn record_decision_frame(&mut self) -> Result<(), WalkerError> {
+        let Some(recorder) = self.recorder.as_mut() else {
+            return Ok(());
+        };
+        if !recorder.wants_decision_frames() {
+            return Ok(());
+        }
+        let frame = self.session.render_now(&self.command)?;
+        recorder.camera(self.session.state(), frame)?;
+        Ok(())
+    }
+
     /// One control tick: gait update for `velocity`, physics, then the fall/stuck check. Returns the first
     /// termination (and keeps returning it).
     pub fn tick(
@@ -206,10 +237,31 @@ impl Walker {
         let dt = self.session.control_dt();
         self.gait
             .update(self.session.state(), velocity, dt, &mut self.command);
+        let frame_due = match &self.recorder {
+            Some(recorder) => recorder.wants_frame(self.session.state().time + dt),
+            None => false,
+        };
+        if frame_due {
+            self.session.request_frame()?;
+        }
         let state = self.session.step(&self.command)?;
         self.trajectory.push(Point3::from(state.base_pos()));
-        if self.termination.is_none() {
+        let fired = if self.termination.is_none() {
             self.termination = self.safety.check(state, motion_commanded);
+            self.termination.is_some()
+        } else {
+            false
+        };
+        if let Some(recorder) = self.recorder.as_mut() {
+            let frame = if frame_due {
+                self.session.frame()?
+            } else {
+                None
+            };
+            recorder.tick(self.session.state(), velocity, frame)?;
+            if let (true, Some(termination)) = (fired, &self.termination) {
+                recorder.safety_event(termination)?;
+            }
         }
         Ok(self.termination.clone())
     }
@@ -221,6 +273,9 @@ impl Walker {
         let state = self.session.teleport(base, &self.command)?;
         self.trajectory.push(Point3::from(state.base_pos()));
         self.gait.reset(self.session.state());
+        if let Some(recorder) = self.recorder.as_mut() {
+            recorder.tick(self.session.state(), VelocityCommand::ZERO, None)?;
+        }
         Ok(())
     }
 
@@ -233,13 +288,20 @@ impl Walker {
             });
         }
         let mut step = self.executor.begin(action, self.session.state());
+        if let Some(recorder) = self.recorder.as_mut() {
+            let time = self.session.state().time;
+            recorder.action_started(time, action, self.executor.goal())?;
+        }
         loop {
             match step {
                 ExecutorStep::Done(outcome) => {
+                    if let Some(recorder) = self.recorder.as_mut() {
+                        recorder.action_finished(self.session.state().time, &outcome)?;
+                    }
                     return Ok(ActionRun {
                         outcome: Some(outcome),
                         termination: None,
-                    })
+                    });
                 }
                 ExecutorStep::Teleport(pose) => self.teleport(pose)?,
                 ExecutorStep::Drive(velocity) => {

@@ -28,7 +28,10 @@ fn centre_depth_is_the_optical_axis_distance_to_the_floor() {
         );
         session.request_frame().expect("request");
         session.step(&command).expect("step");
-        let frame = session.frame().expect("read").expect("a frame was rendered");
+        let frame = session
+            .frame()
+            .expect("read")
+            .expect("a frame was rendered");
         let k = frame.intrinsics;
         assert_eq!((k.width, k.height), (640, 480));
         assert_eq!(frame.rgb.len(), 640 * 480 * 3);
@@ -47,7 +50,10 @@ fn centre_depth_is_the_optical_axis_distance_to_the_floor() {
             origin.z
         );
         let mean = frame.rgb.iter().map(|&v| f64::from(v)).sum::<f64>() / frame.rgb.len() as f64;
-        assert!(mean > 5.0 && mean < 250.0, "{robot}: image is blank ({mean})");
+        assert!(
+            mean > 5.0 && mean < 250.0,
+            "{robot}: image is blank ({mean})"
+        );
         // A frame belongs to the state it was rendered with only.
         session.step(&command).expect("step");
         assert!(session.frame().expect("frame").is_none());
@@ -64,10 +70,7 @@ fn h1_camera_is_about_1_25_m_high_and_sees_the_wall_ahead_nearer_than_the_floor(
     let frame = session.frame().expect("read").expect("frame");
     assert_eq!(frame.depth_m.len(), 224 * 224);
     let height = frame.world_from_camera.translation.vector.z;
-    assert!(
-        (height - 1.25).abs() < 0.08,
-        "H1 camera at {height:.3} m"
-    );
+    assert!((height - 1.25).abs() < 0.08, "H1 camera at {height:.3} m");
     // The wall's near face is at x = 1.0 m; the centre ray meets it before the floor.
     let axis = frame.world_from_camera.rotation * nalgebra::Vector3::z();
     let origin = frame.world_from_camera.translation.vector;
@@ -102,8 +105,5 @@ fn a_camera_the_robot_lacks_is_refused_naming_the_cameras_it_has() {
     let err = Session::start(&common::paths(), &options)
         .unwrap_err()
         .to_string();
-    assert!(
-        err.contains("periscope") && err.contains("ego"),
-        "{err}"
-    );
+    assert!(err.contains("periscope") && err.contains("ego"), "{err}");
 }

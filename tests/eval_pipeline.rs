@@ -43,6 +43,7 @@ fn config(
         seed: 0,
         metrics: MetricsConfig::default(),
         max_actions: 500,
+        record: None,
     }
 }
 

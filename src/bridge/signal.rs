@@ -75,7 +75,7 @@ pub fn wait_change(
             }
             core::hint::spin_loop();
             spins = spins.wrapping_add(1);
-            if spins % 256 == 0 && start.elapsed() >= spin_for {
+            if spins.is_multiple_of(256) && start.elapsed() >= spin_for {
                 break;
             }
         }

@@ -23,7 +23,7 @@ use crate::policy::{ForwardPolicy, OracleConfig, OraclePolicy, Policy, RandomPol
 use crate::safety::TerminationReason;
 
 pub use results::{EpisodeRow, FinishedEpisode, ResultsDir, ResultsError, RunConfig};
-pub use runner::{run_episode, EpisodeSetup};
+pub use runner::{run_episode, EpisodeSetup, RecordSetup};
 pub use scene_resolver::{resolve_scene, SceneNotFound};
 
 /// An evaluation that cannot start or cannot save (per-episode failures are `error` episodes instead).
@@ -84,6 +84,8 @@ pub struct EvalConfig {
     pub metrics: MetricsConfig,
     /// Action cap per episode (default 500, as VLN-CE).
     pub max_actions: usize,
+    /// Write one MCAP log per episode under `out/mcap/` (default none).
+    pub record: Option<crate::recorder::RecordConfig>,
 }
 
 /// Progress after each episode.
@@ -205,6 +207,35 @@ pub fn evaluate(
         max_actions: config.max_actions,
     };
     let mut results = ResultsDir::open(&config.out, &run_config)?;
+    let record = match &config.record {
+        None => None,
+        Some(record) => {
+            record
+                .validate()
+                .map_err(|e| EvalError::Invalid(format!("logging: {e}")))?;
+            let dir = config.out.join("mcap");
+            std::fs::create_dir_all(&dir).map_err(|source| ResultsError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            Some(RecordSetup {
+                config: record.clone(),
+                dir,
+                meta: crate::log::EpisodeLogMeta {
+                    robot: config.robot.clone(),
+                    exec: config.mode.as_str().to_string(),
+                    policy: config.policy.as_str().to_string(),
+                    seed: config.seed,
+                    extra: [(
+                        "episodes_file".to_string(),
+                        config.episodes.to_string_lossy().into_owned(),
+                    )]
+                    .into(),
+                    ..Default::default()
+                },
+            })
+        }
+    };
     let wanted: Vec<String> = episodes.iter().map(|(_, e)| e.id().to_string()).collect();
     let finished = results.finished_ids();
     let resumed = wanted.iter().filter(|id| finished.contains(*id)).count();
@@ -272,6 +303,7 @@ pub fn evaluate(
                                 metrics: &config.metrics,
                                 max_actions: config.max_actions,
                                 index,
+                                record: record.as_ref(),
                             },
                             episode,
                         );

@@ -229,6 +229,10 @@ mod tests {
         assert!(config.validate().unwrap_err().to_string().contains("8x480"));
         config.width = 640;
         config.hfov_deg = 180.0;
-        assert!(config.validate().unwrap_err().to_string().contains("hfov_deg 180"));
+        assert!(config
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("hfov_deg 180"));
     }
 }

@@ -78,4 +78,3 @@ pub enum RobotError {
     #[error("camera: {0}")]
     Camera(String),
 }
-

@@ -23,6 +23,11 @@ pub struct DemoArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Do not write MCAP logs (the demo logs every episode by default).
+    #[arg(long)]
+    pub no_log: bool,
+    #[command(flatten)]
+    pub log: crate::log_args::LogArgs,
 }
 
 #[derive(Serialize)]
@@ -32,6 +37,16 @@ struct Row {
 }
 
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    // The demo logs at the R2R-CE camera size unless told otherwise: 640×480 frames triple its run time on 2 cores.
+    let mut log_args = args.log.clone();
+    if log_args.camera.is_none() {
+        log_args.camera = Some("r2r-ce".to_string());
+    }
+    let record = if args.no_log {
+        None
+    } else {
+        log_args.record_config(true)?
+    };
     let paths = ProjectPaths::discover();
     let episodes = paths.scenes_dir().join("episodes").join("demo.json.gz");
     let out = if args.out.is_absolute() {
@@ -60,6 +75,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             seed: 0,
             metrics: MetricsConfig::default(),
             max_actions: 500,
+            record: record.clone(),
         };
         if !args.json {
             eprintln!("gaitgap demo: {label} …");

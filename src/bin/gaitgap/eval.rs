@@ -63,6 +63,8 @@ pub struct EvalArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub log: crate::log_args::LogArgs,
 }
 
 fn progress_printer(quiet: bool) -> impl FnMut(&Progress) {
@@ -189,6 +191,7 @@ pub fn config_of(args: &EvalArgs) -> anyhow::Result<EvalConfig> {
             ..MetricsConfig::default()
         },
         max_actions: args.max_actions,
+        record: args.log.record_config(false)?,
     })
 }
 

@@ -5,7 +5,10 @@ mod demo;
 mod eval;
 mod generate;
 mod layout;
+mod log_args;
+mod log_tools;
 mod stand;
+mod view;
 mod walk;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -47,6 +50,13 @@ enum Command {
         #[command(subcommand)]
         which: bench::BenchCommand,
     },
+    /// Episode-log tools: validate, recover a killed run's file.
+    Log {
+        #[command(subcommand)]
+        which: log_tools::LogCommand,
+    },
+    /// Open episode logs (MCAP) in Rerun with a ready layout, or save them as .rrd.
+    View(view::ViewArgs),
     /// Print the shared-memory layout this build uses.
     Layout(layout::LayoutArgs),
 }
@@ -90,6 +100,8 @@ fn main() {
         Command::Act(args) => walk::act(&args),
         Command::Bench { which } => bench::run(&which),
         Command::Layout(args) => layout::run(&args),
+        Command::View(args) => view::run(&args),
+        Command::Log { which } => log_tools::run(&which),
     };
     if let Err(err) = result {
         eprintln!("gaitgap: error: {err:#}");
