@@ -19,6 +19,7 @@ import rerun.blueprint as rrb  # noqa: E402
 from rerun.chunk import McapReader  # noqa: E402
 
 TIMELINE = "message_log_time"
+WORLD_FRAME = "world"
 TRAJECTORY_COLOUR = [230, 120, 20]
 REFERENCE_COLOUR = [40, 160, 60]
 
@@ -70,6 +71,10 @@ def convert(path: Path, recording: rr.RecordingStream, recover: bool) -> dict:
     recording.send_chunks(reader.stream())
     reference = _positions(reader, "/reference_path")
     trajectory = _positions(reader, "/trajectory")
+    # gaitgap's channels are all in the `world` frame of /tf; the derived entities must say so too, or the 3D view
+    # (whose target frame is `world`) finds no transform path to them.
+    for entity in ("/lines/reference", "/lines/trajectory", "/robot/position"):
+        recording.log(entity, rr.CoordinateFrame(WORLD_FRAME), static=True)
     if reference:
         recording.log("/lines/reference", rr.LineStrips3D([reference[-1][1]], colors=[REFERENCE_COLOUR], radii=0.04),
                       static=True)

@@ -150,7 +150,9 @@ pub fn run_episode(setup: EpisodeSetup<'_>, episode: &Episode) -> FinishedEpisod
                 .iter()
                 .map(|j| j.name.clone())
                 .collect();
-            let mut recorder = EpisodeRecorder::new(log, record.config.clone(), names, t0);
+            // Each episode has its own sim, whose clock starts with the episode: log on that clock, so log times and the
+            // times in the detectors' messages agree (the warm-up before `t0` is simply not logged).
+            let mut recorder = EpisodeRecorder::new(log, record.config.clone(), names, 0.0);
             recorder
                 .episode_start(
                     episode.reference_path(),

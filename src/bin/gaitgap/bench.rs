@@ -20,6 +20,8 @@ pub enum BenchCommand {
     Bridge(BridgeArgs),
     /// Gait controller compute per control tick (median, p99) while walking through the bridge.
     Controller(ControllerArgs),
+    /// End-to-end cost of episode logging: no log, log without camera, camera at each preset (interleaved rounds).
+    Log(crate::bench_log::LogBenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -255,6 +257,7 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
     let args = match which {
         BenchCommand::Bridge(args) => args,
         BenchCommand::Controller(args) => return controller(args),
+        BenchCommand::Log(args) => return crate::bench_log::run(args),
     };
     let paths = ProjectPaths::discover();
     let cpus = cpu_count();

@@ -1,6 +1,7 @@
 //! The `gaitgap` command line.
 
 mod bench;
+mod bench_log;
 mod demo;
 mod eval;
 mod generate;
