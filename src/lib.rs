@@ -11,6 +11,7 @@ pub mod eval;
 pub mod math;
 pub mod metrics;
 pub mod nav;
+pub mod noise;
 pub mod paths;
 pub mod policy;
 pub mod rng;

@@ -9,6 +9,7 @@ use serde::Serialize;
 use crate::bridge::{
     command_flags, BridgeError, Capacity, LinkOptions, SimLink, SimProgram, WaitStrategy,
 };
+use crate::noise::PhysicalParams;
 use crate::paths::ProjectPaths;
 use crate::robot::{JointCommand, ModelInfo, Robot, RobotConfig, RobotError, RobotState};
 
@@ -50,6 +51,8 @@ pub struct SessionOptions {
     pub sim_cpu: Option<usize>,
     /// Forward the sim's stderr (default false; its tail is always kept for error messages).
     pub echo_sim_stderr: bool,
+    /// Physical noise the sim applies to the model before the first step (default none).
+    pub physical: Option<PhysicalParams>,
 }
 
 impl SessionOptions {
@@ -65,6 +68,7 @@ impl SessionOptions {
             },
             sim_cpu: None,
             echo_sim_stderr: false,
+            physical: None,
         }
     }
 }
@@ -79,6 +83,8 @@ struct LaunchRequest<'a> {
     wait: &'static str,
     spin_budget_us: f64,
     cpu: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    physical: Option<&'a PhysicalParams>,
 }
 
 fn wait_name(wait: WaitStrategy) -> (&'static str, f64) {
@@ -122,6 +128,7 @@ impl Session {
             wait,
             spin_budget_us,
             cpu: options.sim_cpu,
+            physical: options.physical.as_ref(),
         };
         let launch =
             serde_json::to_string(&launch).map_err(|e| SessionError::Invalid(e.to_string()))?;

@@ -12,6 +12,7 @@ use crate::control::{
     ActionExecutor, ActionOutcome, ActionSizes, DiscreteAction, ExecutionMode, ExecutorConfig,
     ExecutorConfigError, ExecutorStep, Locomotion, Pose2, VelocityCommand,
 };
+use crate::noise::EpisodeNoise;
 use crate::paths::ProjectPaths;
 use crate::robot::{JointCommand, RobotConfig, RobotError, RobotState};
 use crate::safety::{SafetyConfig, SafetyError, SafetyMonitor, Termination};
@@ -51,6 +52,8 @@ pub struct WalkerOptions {
     /// Zero-velocity standing (stepping in place for H1) before anything is commanded [s] (default 0.5: VLN-PE's
     /// warm-up of 100 physics steps at 200 Hz; at least the gait's own settle time).
     pub warmup_s: f64,
+    /// This episode's noise (default none): physical terms go to the sim, signal terms and pushes apply per tick.
+    pub noise: Option<EpisodeNoise>,
 }
 
 impl WalkerOptions {
@@ -62,6 +65,7 @@ impl WalkerOptions {
             executor: None,
             safety: None,
             warmup_s: 0.5,
+            noise: None,
         }
     }
 }
@@ -87,6 +91,7 @@ pub struct Walker {
     trajectory: Vec<Point3<f64>>,
     termination: Option<Termination>,
     started: Instant,
+    noise: Option<EpisodeNoise>,
 }
 
 impl std::fmt::Debug for Walker {
@@ -111,6 +116,9 @@ impl Walker {
         executor_config.mode = options.mode;
         let mut session_options = options.session.clone();
         session_options.decimation = gait_config.decimation();
+        if let Some(noise) = &options.noise {
+            session_options.physical.clone_from(&noise.physical);
+        }
         let session = Session::start(paths, &session_options)?;
         let gait = gait_config.build(&session.robot)?;
         let safety_config = match options.safety {
@@ -129,6 +137,7 @@ impl Walker {
             trajectory: Vec::new(),
             termination: None,
             started: Instant::now(),
+            noise: options.noise.clone(),
         };
         walker.gait.reset(walker.session.state());
         let warmup_s = options.warmup_s.max(walker.gait.settle_s());
@@ -143,6 +152,9 @@ impl Walker {
             .trajectory
             .push(Point3::from(walker.session.state().base_pos()));
         walker.started = Instant::now();
+        if let Some(noise) = walker.noise.as_mut() {
+            noise.start_pushes(walker.session.state().time);
+        }
         Ok(walker)
     }
 
@@ -204,9 +216,23 @@ impl Walker {
         motion_commanded: bool,
     ) -> Result<Option<Termination>, WalkerError> {
         let dt = self.session.control_dt();
-        self.gait
-            .update(self.session.state(), velocity, dt, &mut self.command);
-        let state = self.session.step(&self.command)?;
+        // Without noise the gait reads the true state and its command goes out as computed.
+        let command = match self.noise.as_mut() {
+            None => {
+                self.gait
+                    .update(self.session.state(), velocity, dt, &mut self.command);
+                &self.command
+            }
+            Some(noise) => {
+                let observed = noise.observe(self.session.state());
+                self.gait.update(observed, velocity, dt, &mut self.command);
+                if let Some([vx, vy]) = noise.push_due(self.session.state()) {
+                    self.session.push(vx, vy);
+                }
+                noise.command(&self.command)
+            }
+        };
+        let state = self.session.step(command)?;
         self.trajectory.push(Point3::from(state.base_pos()));
         if self.termination.is_none() {
             self.termination = self.safety.check(state, motion_commanded);

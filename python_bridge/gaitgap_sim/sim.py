@@ -25,7 +25,8 @@ import numpy as np
 
 import gaitgap_bridge as bridge
 
-from .scene import compile_scene, home_qpos
+from .noise import compile_with_physical
+from .scene import home_qpos
 
 # Cumulative warning counts are cheap to publish but not free (about 1 us); refresh them every N ticks.
 WARNING_REFRESH_TICKS = 32
@@ -173,7 +174,7 @@ class Sim:
             robot = Path(launch["robot"])
         except KeyError as missing:
             raise LaunchError(f"launch request lacks {missing}") from None
-        self.model = compile_scene(scene, robot)
+        self.model = compile_with_physical(scene, robot, launch.get("physical"), launch.get("base_xy_yaw"))
         if launch.get("timestep"):
             self.model.opt.timestep = float(launch["timestep"])
         self.data = mujoco.MjData(self.model)

@@ -272,6 +272,7 @@ pub fn evaluate(
                                 metrics: &config.metrics,
                                 max_actions: config.max_actions,
                                 index,
+                                noise: None,
                             },
                             episode,
                         );

@@ -35,6 +35,8 @@ pub struct EpisodeSetup<'a> {
     pub max_actions: usize,
     /// Index of the episode in its file.
     pub index: usize,
+    /// This episode's noise (None: the robot and its sensors as modelled).
+    pub noise: Option<crate::noise::EpisodeNoise>,
 }
 
 fn id_text(id: &RecordId) -> String {
@@ -59,6 +61,7 @@ pub fn run_episode(setup: EpisodeSetup<'_>, episode: &Episode) -> FinishedEpisod
     let termination = (|| -> Result<TerminationReason, String> {
         let mut options = WalkerOptions::new(setup.robot);
         options.mode = setup.mode;
+        options.noise = setup.noise;
         options.session = SessionOptions {
             scene: setup.scene.to_string_lossy().into_owned(),
             base_xy_yaw: [
