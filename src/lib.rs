@@ -19,4 +19,5 @@ pub mod robot;
 pub mod safety;
 pub mod scenegen;
 pub mod session;
+pub mod sweep;
 pub mod walker;

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use nalgebra::Point2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::control::ExecutionMode;
 use crate::episodes::{self, Episode, EpisodeFileError};
@@ -41,7 +41,7 @@ pub enum EvalError {
 }
 
 /// Built-in policies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PolicyKind {
     /// Shortest-path follower re-planned from the measured pose.
@@ -120,7 +120,8 @@ pub struct EvalSummary {
     pub real_time_factor: f64,
 }
 
-fn error_episode(episode: &Episode, text: String) -> FinishedEpisode {
+/// An episode that could not run, recorded as `error` with `text` and zero metrics.
+pub fn error_episode(episode: &Episode, text: String) -> FinishedEpisode {
     let termination = TerminationReason::Error(text);
     FinishedEpisode {
         row: EpisodeRow {
@@ -148,7 +149,7 @@ fn error_episode(episode: &Episode, text: String) -> FinishedEpisode {
 }
 
 /// Checks that the episode can be run in `planner`'s scene: start in free space, goal reachable.
-fn check_feasible(
+pub fn check_feasible(
     file: &Path,
     index: usize,
     episode: &Episode,
@@ -273,6 +274,7 @@ pub fn evaluate(
                                 max_actions: config.max_actions,
                                 index,
                                 noise: None,
+                                wait: None,
                             },
                             episode,
                         );

@@ -37,6 +37,8 @@ pub struct EpisodeSetup<'a> {
     pub index: usize,
     /// This episode's noise (None: the robot and its sensors as modelled).
     pub noise: Option<crate::noise::EpisodeNoise>,
+    /// How the two processes wait (None: the session default, hybrid).
+    pub wait: Option<crate::bridge::WaitStrategy>,
 }
 
 fn id_text(id: &RecordId) -> String {
@@ -71,6 +73,9 @@ pub fn run_episode(setup: EpisodeSetup<'_>, episode: &Episode) -> FinishedEpisod
             ],
             ..SessionOptions::new(setup.robot)
         };
+        if let Some(wait) = setup.wait {
+            options.session.wait = wait;
+        }
         let mut walker = Walker::start(setup.paths, &options).map_err(|e| e.to_string())?;
         mujoco_version = walker.session().robot.model.mujoco_version.clone();
         let t0 = walker.state().time;

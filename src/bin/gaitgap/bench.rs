@@ -20,6 +20,8 @@ pub enum BenchCommand {
     Bridge(BridgeArgs),
     /// Gait controller compute per control tick (median, p99) while walking through the bridge.
     Controller(ControllerArgs),
+    /// Episodes per minute of the same small noise sweep with 1 and 2 parallel sim/controller pairs.
+    Sweep(crate::sweep::SweepBenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -255,6 +257,7 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
     let args = match which {
         BenchCommand::Bridge(args) => args,
         BenchCommand::Controller(args) => return controller(args),
+        BenchCommand::Sweep(args) => return crate::sweep::bench(args),
     };
     let paths = ProjectPaths::discover();
     let cpus = cpu_count();

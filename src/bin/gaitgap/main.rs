@@ -6,6 +6,7 @@ mod eval;
 mod generate;
 mod layout;
 mod stand;
+mod sweep;
 mod walk;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -42,6 +43,8 @@ enum Command {
     },
     /// The main job: the built-in episodes with the oracle in three embodiments (flash, Go2, H1), one table.
     Demo(demo::DemoArgs),
+    /// Noise sweep: a parameter grid × robots × episodes × seeds on parallel pairs (resumable), with plots.
+    Sweep(sweep::SweepArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -88,6 +91,7 @@ fn main() {
         Command::Scenes { which } => generate::scenes(&which),
         Command::Episodes { which } => generate::episodes(&which),
         Command::Act(args) => walk::act(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Bench { which } => bench::run(&which),
         Command::Layout(args) => layout::run(&args),
     };

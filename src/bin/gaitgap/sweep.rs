@@ -1,0 +1,311 @@
+//! `gaitgap sweep`: a noise grid × robots × episodes × seeds on parallel sim/controller pairs, resumable, with
+//! `cells.csv`, `results.json` and PNG plots.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use gaitgap::paths::ProjectPaths;
+use gaitgap::sweep::{run_sweep, SweepConfig, SweepProgress, SweepRun};
+
+use crate::walk::ExecArg;
+
+/// Options of `gaitgap sweep`. Flags override the config file's values (`--param` replaces that parameter's values).
+#[derive(clap::Args, Clone)]
+pub struct SweepArgs {
+    /// Sweep file (TOML; see the README's "Noise sweeps").
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder (re-running into it resumes).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Robot (repeat for several): h1, go2.
+    #[arg(long = "robot")]
+    pub robots: Vec<String>,
+    /// A swept parameter and its values, NAME=V1,V2,… (repeat for a grid).
+    #[arg(long = "param")]
+    pub params: Vec<String>,
+    /// Episode file (R2R-CE layout).
+    #[arg(long)]
+    pub episodes: Option<PathBuf>,
+    /// Only the first N episodes.
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// Noise seed (repeat for several).
+    #[arg(long = "seed")]
+    pub seeds: Vec<u64>,
+    /// Action cap per episode.
+    #[arg(long)]
+    pub max_actions: Option<usize>,
+    /// Execution mode.
+    #[arg(long = "exec", value_enum)]
+    pub exec: Option<ExecArg>,
+    /// Parallel sim/controller pairs (default: one per core).
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The sweep the flags (and the file) describe.
+pub fn config_of(args: &SweepArgs) -> anyhow::Result<SweepConfig> {
+    let mut config = match &args.config {
+        Some(path) => SweepConfig::load(path)?,
+        None => SweepConfig::default(),
+    };
+    if !args.robots.is_empty() {
+        config.robots.clone_from(&args.robots);
+    }
+    for param in &args.params {
+        config.set_param(param)?;
+    }
+    if let Some(episodes) = &args.episodes {
+        config.episodes.clone_from(episodes);
+    }
+    if args.limit.is_some() {
+        config.limit = args.limit;
+    }
+    if !args.seeds.is_empty() {
+        config.seeds.clone_from(&args.seeds);
+    }
+    if let Some(max_actions) = args.max_actions {
+        config.max_actions = max_actions;
+    }
+    if let Some(exec) = args.exec {
+        config.exec = exec.mode();
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+/// One parallel pair per core.
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn progress_printer(quiet: bool) -> impl FnMut(&SweepProgress) {
+    let tty = std::io::stderr().is_terminal();
+    move |p: &SweepProgress| {
+        if quiet {
+            return;
+        }
+        let eta = if p.run_now > 0 && p.done < p.total {
+            let per = p.elapsed_s / p.run_now as f64;
+            format!(", ETA {:.0} s", per * (p.total - p.done) as f64)
+        } else {
+            String::new()
+        };
+        let width = 30;
+        let filled = (width * p.done).checked_div(p.total).unwrap_or(width);
+        let bar = format!("{}{}", "#".repeat(filled), "-".repeat(width - filled));
+        let last = p
+            .last
+            .as_ref()
+            .map(|e| {
+                let retried = if e.attempts > 1 { ", retried" } else { "" };
+                format!(
+                    " | {} ep {} seed {} {} ({} actions{retried})",
+                    e.cell_id,
+                    e.episode.row.episode_id,
+                    e.seed,
+                    e.episode.row.termination,
+                    e.episode.row.actions
+                )
+            })
+            .unwrap_or_default();
+        if tty {
+            eprint!("\r\x1b[2K[{bar}] {}/{}{eta}{last}", p.done, p.total);
+            if p.done == p.total {
+                eprintln!();
+            }
+        } else {
+            eprintln!("[{bar}] {}/{}{eta}{last}", p.done, p.total);
+        }
+    }
+}
+
+fn pct(r: &gaitgap::metrics::RateSummary) -> String {
+    format!(
+        "{:.0} [{:.0}, {:.0}]",
+        100.0 * r.rate,
+        100.0 * r.ci95.low,
+        100.0 * r.ci95.high
+    )
+}
+
+/// The per-cell table: SR, FR, StR with 95 % Wilson intervals.
+pub fn print_table(run: &SweepRun) {
+    let mut header = vec!["robot".to_string()];
+    header.extend(run.parameters.iter().cloned());
+    header.extend(
+        [
+            "runs",
+            "SR % [95 % CI]",
+            "FR % [95 % CI]",
+            "StR % [95 % CI]",
+            "SPL %",
+            "errors",
+        ]
+        .map(String::from),
+    );
+    println!("| {} |", header.join(" | "));
+    println!("|{}", "---|".repeat(header.len()));
+    for c in &run.cells {
+        let mut row = vec![c.robot.clone()];
+        row.extend(
+            run.parameters
+                .iter()
+                .map(|p| c.values.get(p).map(|v| v.to_string()).unwrap_or_default()),
+        );
+        row.push(c.runs.to_string());
+        row.push(pct(&c.aggregate.vln_pe.sr));
+        row.push(pct(&c.aggregate.fall_rate));
+        row.push(pct(&c.aggregate.stuck_rate));
+        row.push(format!("{:.1}", 100.0 * c.aggregate.vln_pe.spl.mean));
+        row.push(c.errors.to_string());
+        println!("| {} |", row.join(" | "));
+    }
+    println!(
+        "{} runs ({} now, {} kept from earlier runs, {} retried on a fresh sim); {} workers, {:.1} episodes/min; \
+         results in {}",
+        run.total,
+        run.run_now,
+        run.kept,
+        run.retried_now,
+        run.workers,
+        run.episodes_per_minute,
+        run.out.display()
+    );
+}
+
+pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
+    let config = config_of(args)?;
+    let paths = ProjectPaths::discover();
+    let workers = args.workers.unwrap_or_else(default_workers);
+    if workers == 0 {
+        anyhow::bail!("--workers must be at least 1");
+    }
+    let result = run_sweep(
+        &paths,
+        &config,
+        &args.out,
+        workers,
+        &mut progress_printer(args.json),
+    )?;
+    if args.json {
+        println!("{}", serde_json::to_string(&result)?);
+    } else {
+        print_table(&result);
+    }
+    Ok(())
+}
+
+/// Options of `gaitgap bench sweep`.
+#[derive(clap::Args, Clone)]
+pub struct SweepBenchArgs {
+    /// Robot (repeat for several).
+    #[arg(long = "robot", default_values_t = vec!["go2".to_string()])]
+    pub robots: Vec<String>,
+    /// Swept parameter (repeat for a grid).
+    #[arg(long = "param", default_values_t = vec!["friction=1.0,0.6".to_string()])]
+    pub params: Vec<String>,
+    /// Episodes of the built-in file per cell.
+    #[arg(long, default_value_t = 6)]
+    pub limit: usize,
+    /// Action cap per episode.
+    #[arg(long, default_value_t = 40)]
+    pub max_actions: usize,
+    /// Worker counts to compare (repeat).
+    #[arg(long = "workers", default_values_t = vec![1usize, 2])]
+    pub workers: Vec<usize>,
+    /// Rounds (worker counts interleaved within each round).
+    #[arg(long, default_value_t = 1)]
+    pub rounds: usize,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(serde::Serialize)]
+struct BenchRow {
+    workers: usize,
+    episodes_per_minute: Vec<f64>,
+    median_episodes_per_minute: f64,
+    speedup_vs_first: f64,
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// The same small sweep with each worker count, in one process run, into fresh folders: episodes per minute.
+pub fn bench(args: &SweepBenchArgs) -> anyhow::Result<()> {
+    let mut config = SweepConfig {
+        robots: args.robots.clone(),
+        limit: Some(args.limit),
+        max_actions: args.max_actions,
+        ..SweepConfig::default()
+    };
+    for param in &args.params {
+        config.set_param(param)?;
+    }
+    config.validate()?;
+    let paths = ProjectPaths::discover();
+    let scratch = std::env::temp_dir().join(format!("gaitgap-bench-sweep-{}", std::process::id()));
+    let mut rates: Vec<Vec<f64>> = vec![Vec::new(); args.workers.len()];
+    for round in 0..args.rounds.max(1) {
+        for (i, &workers) in args.workers.iter().enumerate() {
+            let out = scratch.join(format!("round{round}-workers{workers}"));
+            let _ = std::fs::remove_dir_all(&out);
+            let run = run_sweep(&paths, &config, &out, workers.max(1), &mut |_| {})?;
+            if !args.json {
+                eprintln!(
+                    "round {round}: {workers} worker(s): {} runs in {:.1} s = {:.1} episodes/min",
+                    run.run_now, run.wall_time_s, run.episodes_per_minute
+                );
+            }
+            rates[i].push(run.episodes_per_minute);
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    let base = median(&rates[0]);
+    let rows: Vec<BenchRow> = args
+        .workers
+        .iter()
+        .zip(&rates)
+        .map(|(&workers, r)| BenchRow {
+            workers,
+            episodes_per_minute: r.clone(),
+            median_episodes_per_minute: median(r),
+            speedup_vs_first: if base > 0.0 { median(r) / base } else { 0.0 },
+        })
+        .collect();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(
+                &serde_json::json!({ "cores": default_workers(), "rows": rows })
+            )?
+        );
+    } else {
+        println!(
+            "| workers | episodes/min (median of {}) | speed-up |",
+            args.rounds.max(1)
+        );
+        println!("|---|---|---|");
+        for row in &rows {
+            println!(
+                "| {} | {:.1} | {:.2}× |",
+                row.workers, row.median_episodes_per_minute, row.speedup_vs_first
+            );
+        }
+    }
+    Ok(())
+}

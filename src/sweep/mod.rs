@@ -1,0 +1,48 @@
+//! Robustness sweeps: a grid of noise parameters × robots × episodes × seeds, run on parallel sim/controller pairs,
+//! resumable, with per-cell metrics, 95 % intervals and plots.
+//!
+//! Dependency rule: the top of the library next to `eval` — may import everything else; nothing imports it.
+
+pub mod config;
+pub mod grid;
+pub mod plot;
+pub mod results;
+pub mod runner;
+
+pub use config::{
+    parameter, parameter_names, SweepConfig, SweepConfigError, SweepParameter, PARAMETERS,
+};
+pub use grid::{cell_id, cells, Cell};
+pub use plot::PlotError;
+pub use results::{cells_csv, CellSummary, SweepDir, SweepEpisode};
+pub use runner::{run_sweep, SweepProgress, SweepRun};
+
+/// A sweep that cannot start, cannot save or was interrupted (per-episode failures are `error` episodes instead).
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The configuration is invalid (nothing ran).
+    #[error(transparent)]
+    Config(#[from] SweepConfigError),
+    /// A robot's configuration is unusable.
+    #[error(transparent)]
+    Robot(#[from] crate::robot::RobotError),
+    /// The episode file is unusable.
+    #[error(transparent)]
+    Episodes(#[from] crate::episodes::EpisodeFileError),
+    /// The output folder failed.
+    #[error(transparent)]
+    Results(#[from] crate::eval::ResultsError),
+    /// Drawing the plots failed.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// Ctrl-C: what finished is kept; re-running resumes.
+    #[error(
+        "interrupted after {done} of {total} runs; re-run the same command to finish the rest"
+    )]
+    Interrupted {
+        /// Runs finished.
+        done: usize,
+        /// Runs in the sweep.
+        total: usize,
+    },
+}
