@@ -36,8 +36,8 @@ fn small_config(limit: usize, max_actions: usize) -> SweepConfig {
         noise,
         ..SweepConfig::default()
     };
-    config.set_param("friction=1.0,0.3").unwrap();
-    config.set_param("push=0.8").unwrap();
+    config.set_param("friction=1.0,0.3").expect("grid");
+    config.set_param("push=0.8").expect("grid");
     config
 }
 
@@ -49,10 +49,11 @@ fn sweep(config: &SweepConfig, out: &Path, workers: usize) -> SweepRun {
 /// Every resume-log line of `dir`, without wall times, sorted by key.
 fn episodes_without_timings(dir: &Path) -> Vec<SweepEpisode> {
     let mut all = Vec::new();
-    for cell in std::fs::read_dir(dir.join("cells")).unwrap() {
-        let text = std::fs::read_to_string(cell.unwrap().path().join("episodes.jsonl")).unwrap();
+    for cell in std::fs::read_dir(dir.join("cells")).expect("cells/") {
+        let path = cell.expect("cell folder").path().join("episodes.jsonl");
+        let text = std::fs::read_to_string(&path).expect("episodes.jsonl");
         for line in text.lines().filter(|l| !l.trim().is_empty()) {
-            let mut e: SweepEpisode = serde_json::from_str(line).unwrap();
+            let mut e: SweepEpisode = serde_json::from_str(line).expect("a resume-log line");
             e.episode.row.wall_time_s = 0.0;
             all.push(e);
         }
@@ -62,7 +63,8 @@ fn episodes_without_timings(dir: &Path) -> Vec<SweepEpisode> {
 }
 
 fn results_json(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap()
+    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
+    serde_json::from_str(&text).expect("results.json is JSON")
 }
 
 fn sweep_command(out: &Path, extra: &[&str]) -> Command {
@@ -174,7 +176,7 @@ fn results_do_not_depend_on_the_worker_count() {
 }
 
 fn wait_output(child: Child) -> (bool, String, String) {
-    let output = child.wait_with_output().unwrap();
+    let output = child.wait_with_output().expect("the sweep process");
     (
         output.status.success(),
         String::from_utf8_lossy(&output.stdout).into_owned(),
