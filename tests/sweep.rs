@@ -12,7 +12,7 @@ use gaitgap::noise::{NoiseConfig, PhysicalNoiseConfig, PhysicalParams};
 use gaitgap::rng::Rng;
 use gaitgap::robot::RobotConfig;
 use gaitgap::session::{Session, SessionOptions};
-use gaitgap::sweep::{run_sweep, SweepConfig, SweepEpisode, SweepRun};
+use gaitgap::sweep::{run_sweep, Execution, SweepConfig, SweepEpisode, SweepRun};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gaitgap-sweep-{}-{name}", std::process::id()));
@@ -42,8 +42,14 @@ fn small_config(limit: usize, max_actions: usize) -> SweepConfig {
 }
 
 fn sweep(config: &SweepConfig, out: &Path, workers: usize) -> SweepRun {
-    run_sweep(&common::paths(), config, out, workers, &mut |_| {})
-        .unwrap_or_else(|e| panic!("sweep: {e}"))
+    run_sweep(
+        &common::paths(),
+        config,
+        out,
+        Execution::new(workers),
+        &mut |_| {},
+    )
+    .unwrap_or_else(|e| panic!("sweep: {e}"))
 }
 
 /// Every resume-log line of `dir`, without wall times, sorted by key.

@@ -2,6 +2,7 @@
 //!
 //! Dependency rule: nothing here imports from `robot`, `control` or anything above.
 
+pub mod affinity;
 pub mod error;
 pub mod interrupt;
 pub mod layout;

@@ -71,6 +71,26 @@ pub struct SweepRun {
     pub plots: Vec<PathBuf>,
 }
 
+/// How to run a sweep (none of it changes a result).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Execution {
+    /// Parallel sim/controller pairs (at least 1).
+    pub workers: usize,
+    /// Pin worker k and the sims it spawns to the k-th allowed CPU (round robin), so each pair shares one core with
+    /// futex waits, as `bridge.md` recommends for throughput (default true).
+    pub pin_cores: bool,
+}
+
+impl Execution {
+    /// `workers` pairs, pinned one per core.
+    pub fn new(workers: usize) -> Execution {
+        Execution {
+            workers,
+            pin_cores: true,
+        }
+    }
+}
+
 /// One run to do.
 #[derive(Clone, Copy, Debug)]
 struct Job {
@@ -199,11 +219,17 @@ pub fn run_sweep(
     paths: &ProjectPaths,
     config: &SweepConfig,
     out: &Path,
-    workers: usize,
+    execution: Execution,
     on_progress: &mut dyn FnMut(&SweepProgress),
 ) -> Result<SweepRun, SweepError> {
     config.validate()?;
-    let workers = workers.max(1);
+    let workers = execution.workers.max(1);
+    // Without an affinity list (unusual) the workers simply run unpinned.
+    let cpus = if execution.pin_cores {
+        crate::bridge::affinity::allowed_cpus().unwrap_or_default()
+    } else {
+        Vec::new()
+    };
     let cells = cells(config)?;
     let mut robots = BTreeMap::new();
     for robot in &config.robots {
@@ -305,20 +331,27 @@ pub fn run_sweep(
     let mut record_error = None;
     std::thread::scope(|scope| {
         let (sender, receiver) = mpsc::channel::<SweepEpisode>();
-        for _ in 0..workers.min(pending.max(1)) {
+        for worker in 0..workers.min(pending.max(1)) {
             let sender = sender.clone();
             let (queue, plan) = (&queue, &plan);
-            scope.spawn(move || loop {
-                if crate::bridge::interrupt::requested() {
-                    break;
+            let cpu = (!cpus.is_empty()).then(|| cpus[worker % cpus.len()]);
+            scope.spawn(move || {
+                if let Some(cpu) = cpu {
+                    // Best effort: an unpinned pair is slower, not wrong.
+                    let _ = crate::bridge::affinity::pin_current_thread(cpu);
                 }
-                let job = match queue.lock() {
-                    Ok(mut queue) => queue.pop_front(),
-                    Err(_) => None,
-                };
-                let Some(job) = job else { break };
-                if sender.send(plan.run(job)).is_err() {
-                    break;
+                loop {
+                    if crate::bridge::interrupt::requested() {
+                        break;
+                    }
+                    let job = match queue.lock() {
+                        Ok(mut queue) => queue.pop_front(),
+                        Err(_) => None,
+                    };
+                    let Some(job) = job else { break };
+                    if sender.send(plan.run(job)).is_err() {
+                        break;
+                    }
                 }
             });
         }

@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use gaitgap::paths::ProjectPaths;
-use gaitgap::sweep::{run_sweep, SweepConfig, SweepProgress, SweepRun};
+use gaitgap::sweep::{run_sweep, Execution, SweepConfig, SweepProgress, SweepRun};
 
 use crate::walk::ExecArg;
 
@@ -42,6 +42,9 @@ pub struct SweepArgs {
     /// Parallel sim/controller pairs (default: one per core).
     #[arg(long)]
     pub workers: Option<usize>,
+    /// Leave the pairs unpinned (default: worker k and its sims share the k-th core).
+    #[arg(long)]
+    pub no_pin: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -189,7 +192,10 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         &paths,
         &config,
         &args.out,
-        workers,
+        Execution {
+            workers,
+            pin_cores: !args.no_pin,
+        },
         &mut progress_printer(args.json),
     )?;
     if args.json {
@@ -221,6 +227,9 @@ pub struct SweepBenchArgs {
     /// Rounds (worker counts interleaved within each round).
     #[arg(long, default_value_t = 1)]
     pub rounds: usize,
+    /// Leave the pairs unpinned (default: worker k and its sims share the k-th core).
+    #[arg(long)]
+    pub no_pin: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -232,6 +241,7 @@ struct BenchRow {
     episodes_per_minute: Vec<f64>,
     median_episodes_per_minute: f64,
     speedup_vs_first: f64,
+    median_of_per_round_speedups: f64,
 }
 
 fn median(values: &[f64]) -> f64 {
@@ -263,7 +273,11 @@ pub fn bench(args: &SweepBenchArgs) -> anyhow::Result<()> {
         for (i, &workers) in args.workers.iter().enumerate() {
             let out = scratch.join(format!("round{round}-workers{workers}"));
             let _ = std::fs::remove_dir_all(&out);
-            let run = run_sweep(&paths, &config, &out, workers.max(1), &mut |_| {})?;
+            let execution = Execution {
+                workers: workers.max(1),
+                pin_cores: !args.no_pin,
+            };
+            let run = run_sweep(&paths, &config, &out, execution, &mut |_| {})?;
             if !args.json {
                 eprintln!(
                     "round {round}: {workers} worker(s): {} runs in {:.1} s = {:.1} episodes/min",
@@ -285,6 +299,12 @@ pub fn bench(args: &SweepBenchArgs) -> anyhow::Result<()> {
             episodes_per_minute: r.clone(),
             median_episodes_per_minute: median(r),
             speedup_vs_first: if base > 0.0 { median(r) / base } else { 0.0 },
+            median_of_per_round_speedups: median(
+                &r.iter()
+                    .zip(&rates[0])
+                    .map(|(x, b)| if *b > 0.0 { x / b } else { 0.0 })
+                    .collect::<Vec<_>>(),
+            ),
         })
         .collect();
     if args.json {
@@ -296,14 +316,22 @@ pub fn bench(args: &SweepBenchArgs) -> anyhow::Result<()> {
         );
     } else {
         println!(
-            "| workers | episodes/min (median of {}) | speed-up |",
-            args.rounds.max(1)
+            "| workers | episodes/min per round | median episodes/min | speed-up (medians) | median per-round speed-up |"
         );
-        println!("|---|---|---|");
+        println!("|---|---|---|---|---|");
         for row in &rows {
+            let per_round: Vec<String> = row
+                .episodes_per_minute
+                .iter()
+                .map(|v| format!("{v:.1}"))
+                .collect();
             println!(
-                "| {} | {:.1} | {:.2}× |",
-                row.workers, row.median_episodes_per_minute, row.speedup_vs_first
+                "| {} | {} | {:.1} | {:.2}× | {:.2}× |",
+                row.workers,
+                per_round.join(", "),
+                row.median_episodes_per_minute,
+                row.speedup_vs_first,
+                row.median_of_per_round_speedups
             );
         }
     }
