@@ -9,6 +9,7 @@ use serde::Serialize;
 use crate::bridge::{
     command_flags, BridgeError, Capacity, LinkOptions, SimLink, SimProgram, WaitStrategy,
 };
+use crate::noise::PhysicalParams;
 use crate::paths::ProjectPaths;
 use crate::robot::{
     CameraConfig, CameraFrame, CameraMount, JointCommand, ModelInfo, Robot, RobotConfig,
@@ -55,6 +56,8 @@ pub struct SessionOptions {
     pub echo_sim_stderr: bool,
     /// The egocentric camera (default none: no image regions, no GL context in the sim).
     pub camera: Option<CameraConfig>,
+    /// Physical noise the sim applies to the model before the first step (default none).
+    pub physical: Option<PhysicalParams>,
 }
 
 impl SessionOptions {
@@ -71,6 +74,7 @@ impl SessionOptions {
             sim_cpu: None,
             echo_sim_stderr: false,
             camera: None,
+            physical: None,
         }
     }
 }
@@ -86,6 +90,8 @@ struct LaunchRequest<'a> {
     spin_budget_us: f64,
     cpu: Option<usize>,
     camera: Option<&'a CameraConfig>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    physical: Option<&'a PhysicalParams>,
 }
 
 fn wait_name(wait: WaitStrategy) -> (&'static str, f64) {
@@ -134,6 +140,7 @@ impl Session {
             spin_budget_us,
             cpu: options.sim_cpu,
             camera: options.camera.as_ref(),
+            physical: options.physical.as_ref(),
         };
         let capacity = match &options.camera {
             Some(camera) => Capacity {

@@ -13,6 +13,7 @@ use crate::control::{
     ExecutorConfigError, ExecutorStep, Locomotion, Pose2, VelocityCommand,
 };
 use crate::log::LogError;
+use crate::noise::EpisodeNoise;
 use crate::paths::ProjectPaths;
 use crate::recorder::EpisodeRecorder;
 use crate::robot::{JointCommand, RobotConfig, RobotError, RobotState};
@@ -56,6 +57,8 @@ pub struct WalkerOptions {
     /// Zero-velocity standing (stepping in place for H1) before anything is commanded [s] (default 0.5: VLN-PE's
     /// warm-up of 100 physics steps at 200 Hz; at least the gait's own settle time).
     pub warmup_s: f64,
+    /// This episode's noise (default none): physical terms go to the sim, signal terms and pushes apply per tick.
+    pub noise: Option<EpisodeNoise>,
 }
 
 impl WalkerOptions {
@@ -67,6 +70,7 @@ impl WalkerOptions {
             executor: None,
             safety: None,
             warmup_s: 0.5,
+            noise: None,
         }
     }
 }
@@ -93,6 +97,7 @@ pub struct Walker {
     termination: Option<Termination>,
     started: Instant,
     recorder: Option<EpisodeRecorder>,
+    noise: Option<EpisodeNoise>,
 }
 
 impl std::fmt::Debug for Walker {
@@ -117,6 +122,9 @@ impl Walker {
         executor_config.mode = options.mode;
         let mut session_options = options.session.clone();
         session_options.decimation = gait_config.decimation();
+        if let Some(noise) = &options.noise {
+            session_options.physical.clone_from(&noise.physical);
+        }
         let session = Session::start(paths, &session_options)?;
         let gait = gait_config.build(&session.robot)?;
         let safety_config = match options.safety {
@@ -136,6 +144,7 @@ impl Walker {
             termination: None,
             started: Instant::now(),
             recorder: None,
+            noise: options.noise.clone(),
         };
         walker.gait.reset(walker.session.state());
         let warmup_s = options.warmup_s.max(walker.gait.settle_s());
@@ -150,6 +159,9 @@ impl Walker {
             .trajectory
             .push(Point3::from(walker.session.state().base_pos()));
         walker.started = Instant::now();
+        if let Some(noise) = walker.noise.as_mut() {
+            noise.start_pushes(walker.session.state().time);
+        }
         Ok(walker)
     }
 
@@ -235,8 +247,6 @@ impl Walker {
         motion_commanded: bool,
     ) -> Result<Option<Termination>, WalkerError> {
         let dt = self.session.control_dt();
-        self.gait
-            .update(self.session.state(), velocity, dt, &mut self.command);
         let frame_due = match &self.recorder {
             Some(recorder) => recorder.wants_frame(self.session.state().time + dt),
             None => false,
@@ -244,7 +254,23 @@ impl Walker {
         if frame_due {
             self.session.request_frame()?;
         }
-        let state = self.session.step(&self.command)?;
+        // Without noise the gait reads the true state and its command goes out as computed.
+        let command = match self.noise.as_mut() {
+            None => {
+                self.gait
+                    .update(self.session.state(), velocity, dt, &mut self.command);
+                &self.command
+            }
+            Some(noise) => {
+                let observed = noise.observe(self.session.state());
+                self.gait.update(observed, velocity, dt, &mut self.command);
+                if let Some([vx, vy]) = noise.push_due(self.session.state()) {
+                    self.session.push(vx, vy);
+                }
+                noise.command(&self.command)
+            }
+        };
+        let state = self.session.step(command)?;
         self.trajectory.push(Point3::from(state.base_pos()));
         let fired = if self.termination.is_none() {
             self.termination = self.safety.check(state, motion_commanded);

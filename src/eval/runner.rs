@@ -42,6 +42,10 @@ pub struct EpisodeSetup<'a> {
     pub index: usize,
     /// Write an MCAP log of the episode.
     pub record: Option<&'a RecordSetup>,
+    /// This episode's noise (None: the robot and its sensors as modelled).
+    pub noise: Option<crate::noise::EpisodeNoise>,
+    /// How the two processes wait (None: the session default, hybrid).
+    pub wait: Option<crate::bridge::WaitStrategy>,
 }
 
 /// Where and how episodes are logged.
@@ -119,6 +123,7 @@ pub fn run_episode(setup: EpisodeSetup<'_>, episode: &Episode) -> FinishedEpisod
     let termination = (|| -> Result<TerminationReason, String> {
         let mut options = WalkerOptions::new(setup.robot);
         options.mode = setup.mode;
+        options.noise = setup.noise;
         options.session = SessionOptions {
             scene: setup.scene.to_string_lossy().into_owned(),
             base_xy_yaw: [
@@ -129,6 +134,9 @@ pub fn run_episode(setup: EpisodeSetup<'_>, episode: &Episode) -> FinishedEpisod
             camera: setup.record.and_then(|r| r.config.camera.clone()),
             ..SessionOptions::new(setup.robot)
         };
+        if let Some(wait) = setup.wait {
+            options.session.wait = wait;
+        }
         let mut walker = Walker::start(setup.paths, &options).map_err(|e| e.to_string())?;
         mujoco_version = walker.session().robot.model.mujoco_version.clone();
         let t0 = walker.state().time;

@@ -22,6 +22,8 @@ pub enum BenchCommand {
     Controller(ControllerArgs),
     /// End-to-end cost of episode logging: no log, log without camera, camera at each preset (interleaved rounds).
     Log(crate::bench_log::LogBenchArgs),
+    /// Episodes per minute of the same small noise sweep with 1 and 2 parallel sim/controller pairs.
+    Sweep(crate::sweep::SweepBenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -258,6 +260,7 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Bridge(args) => args,
         BenchCommand::Controller(args) => return controller(args),
         BenchCommand::Log(args) => return crate::bench_log::run(args),
+        BenchCommand::Sweep(args) => return crate::sweep::bench(args),
     };
     let paths = ProjectPaths::discover();
     let cpus = cpu_count();

@@ -10,6 +10,7 @@ mod log_args;
 mod log_tools;
 mod stand;
 mod view;
+mod sweep;
 mod walk;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -46,6 +47,8 @@ enum Command {
     },
     /// The main job: the built-in episodes with the oracle in three embodiments (flash, Go2, H1), one table.
     Demo(demo::DemoArgs),
+    /// Noise sweep: a parameter grid × robots × episodes × seeds on parallel pairs (resumable), with plots.
+    Sweep(sweep::SweepArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -99,6 +102,7 @@ fn main() {
         Command::Scenes { which } => generate::scenes(&which),
         Command::Episodes { which } => generate::episodes(&which),
         Command::Act(args) => walk::act(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Bench { which } => bench::run(&which),
         Command::Layout(args) => layout::run(&args),
         Command::View(args) => view::run(&args),
