@@ -2,8 +2,8 @@
 
 Rerun's own MCAP loader decodes every channel gaitgap writes (images, depth, calibration, transforms, poses, joint
 states, events, point sets). Two things no MCAP schema can express are added here: the trajectory and the
-reference path drawn as lines (`/lines/trajectory` grows with time, `/lines/reference` is static), and a marker
-at the robot's pose. A blueprint lays out camera, depth, the 3D view, joint plots and the event log.
+reference path drawn as lines on the floor (`/lines/trajectory` grows with time, `/lines/reference` is static), and
+a marker at the robot's position. A blueprint lays out camera, depth, the 3D view, joint plots and the event log.
 """
 
 from __future__ import annotations
@@ -78,7 +78,10 @@ def convert(path: Path, recording: rr.RecordingStream, recover: bool) -> dict:
     if reference:
         recording.log("/lines/reference", rr.LineStrips3D([reference[-1][1]], colors=[REFERENCE_COLOUR], radii=0.04),
                       static=True)
+    # The base moves ~0.3-1 m above the floor; the line is drawn on the floor so it compares with the reference.
+    floor_z = reference[-1][1][0][2] if reference and reference[-1][1] else 0.0
     for t, points in trajectory:
+        points = [[x, y, floor_z] for x, y, _ in points]
         recording.set_time(TIMELINE, duration=t * 1e-9)
         if len(points) >= 2:
             recording.log("/lines/trajectory", rr.LineStrips3D([points], colors=[TRAJECTORY_COLOUR], radii=0.03))
