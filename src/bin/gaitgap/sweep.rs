@@ -215,8 +215,8 @@ pub struct SweepBenchArgs {
     /// Swept parameter (repeat for a grid).
     #[arg(long = "param", default_values_t = vec!["friction=1.0,0.6".to_string()])]
     pub params: Vec<String>,
-    /// Episodes of the built-in file per cell.
-    #[arg(long, default_value_t = 6)]
+    /// Episodes of the built-in file per cell (10: with fewer, the last episode running alone skews the 2-worker time).
+    #[arg(long, default_value_t = 10)]
     pub limit: usize,
     /// Action cap per episode.
     #[arg(long, default_value_t = 40)]
