@@ -236,6 +236,11 @@ impl SimLink {
     /// Sends the command and waits for the state that follows it. One-shot flags (reset, base pose, push,
     /// friction, render) are cleared after sending.
     pub fn step(&mut self) -> Result<&SimState, BridgeError> {
+        // Checked every tick, not only when a wait slice times out: a sim that always answers within a slice would
+        // otherwise never see Ctrl-C (one relaxed atomic load).
+        if interrupt::requested() {
+            return Err(BridgeError::Interrupted);
+        }
         self.command.header.tick = self.state.header.tick;
         self.send_command()?;
         self.command.header.flags &= !(command_flags::RESET_HOME

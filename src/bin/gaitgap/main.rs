@@ -9,8 +9,8 @@ mod layout;
 mod log_args;
 mod log_tools;
 mod stand;
-mod view;
 mod sweep;
+mod view;
 mod walk;
 
 use clap::{Parser, Subcommand, ValueEnum};
