@@ -177,6 +177,20 @@ pub fn check_feasible(
     }
 }
 
+/// The `versions` object of a results file: gaitgap, the bridge protocol, and the MuJoCo version the first
+/// episode that reached a sim reported.
+pub fn versions<'a>(mujoco_per_episode: impl Iterator<Item = &'a str>) -> serde_json::Value {
+    let mujoco = mujoco_per_episode
+        .into_iter()
+        .find(|v| !v.is_empty())
+        .unwrap_or("unknown (no episode reached the sim)");
+    serde_json::json!({
+        "gaitgap": env!("CARGO_PKG_VERSION"),
+        "bridge_protocol": crate::bridge::layout::PROTOCOL_VERSION,
+        "mujoco": mujoco,
+    })
+}
+
 /// Runs the evaluation, calling `on_progress` after each episode.
 pub fn evaluate(
     paths: &ProjectPaths,
@@ -335,20 +349,9 @@ pub fn evaluate(
         0.0
     };
     let real_time_factor = if wall > 0.0 { sim_total / wall } else { 0.0 };
-    let mujoco = results
-        .finished()
-        .iter()
-        .map(|e| e.row.mujoco_version.as_str())
-        .find(|v| !v.is_empty())
-        .unwrap_or("unknown (no episode reached the sim)")
-        .to_string();
     let summary = serde_json::json!({
         "config": run_config,
-        "versions": {
-            "gaitgap": env!("CARGO_PKG_VERSION"),
-            "bridge_protocol": crate::bridge::layout::PROTOCOL_VERSION,
-            "mujoco": mujoco,
-        },
+        "versions": versions(results.finished().iter().map(|e| e.row.mujoco_version.as_str())),
         "seed": config.seed,
         "episodes_in_file": loaded.episodes.len() + loaded.rejected_episode_count(),
         "episodes_evaluated": total,

@@ -44,6 +44,22 @@ pub enum ResultsError {
     },
 }
 
+/// The first top-level key whose value differs between two configurations, as "`key` was OLD, now NEW".
+pub fn first_difference(old: &serde_json::Value, new: &serde_json::Value) -> String {
+    old.as_object()
+        .and_then(|o| {
+            o.iter()
+                .find(|(k, v)| new.get(k.as_str()) != Some(v))
+                .map(|(k, v)| {
+                    format!(
+                        "`{k}` was {v}, now {}",
+                        new.get(k.as_str()).cloned().unwrap_or_default()
+                    )
+                })
+        })
+        .unwrap_or_else(|| "configuration".into())
+}
+
 /// What defines an evaluation; a folder holds results of exactly one.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunConfig {
@@ -129,19 +145,7 @@ impl ResultsDir {
             if existing != *config {
                 let old = serde_json::to_value(&existing).unwrap_or_default();
                 let new = serde_json::to_value(config).unwrap_or_default();
-                let difference = old
-                    .as_object()
-                    .and_then(|o| {
-                        o.iter()
-                            .find(|(k, v)| new.get(k.as_str()) != Some(v))
-                            .map(|(k, v)| {
-                                format!(
-                                    "`{k}` was {v}, now {}",
-                                    new.get(k.as_str()).cloned().unwrap_or_default()
-                                )
-                            })
-                    })
-                    .unwrap_or_else(|| "configuration".into());
+                let difference = first_difference(&old, &new);
                 return Err(ResultsError::OtherConfiguration {
                     dir: dir.to_path_buf(),
                     difference,

@@ -198,9 +198,12 @@ mod tests {
     #[test]
     fn streamvln_intrinsics_match_the_vertical_field_mujoco_renders() {
         let k = CameraConfig::default().intrinsics();
-        // fovy 63.4° is what a 640×480 image with a 79° horizontal field needs (robots/h1/h1.xml).
+        // A 640×480 image with a 79° horizontal field has a 63.453° vertical one (robots/h1/h1.xml rounds it to 63.4;
+        // the sim sets the exact value from the request).
         let fovy = 2.0 * (k.cy / k.fy).atan();
-        assert_relative_eq!(fovy.to_degrees(), 63.4, epsilon = 0.05);
+        let expected = 2.0 * ((39.5f64).to_radians().tan() * 480.0 / 640.0).atan();
+        assert_relative_eq!(fovy, expected, epsilon = 1e-12);
+        assert_relative_eq!(fovy.to_degrees(), 63.453, epsilon = 1e-3);
         assert_relative_eq!(k.cx, 320.0);
     }
 

@@ -136,19 +136,7 @@ impl SweepDir {
                     message: e.to_string(),
                 })?;
             if existing != *identity {
-                let difference = existing
-                    .as_object()
-                    .and_then(|old| {
-                        old.iter()
-                            .find(|(k, v)| identity.get(k.as_str()) != Some(v))
-                            .map(|(k, v)| {
-                                format!(
-                                    "`{k}` was {v}, now {}",
-                                    identity.get(k.as_str()).cloned().unwrap_or_default()
-                                )
-                            })
-                    })
-                    .unwrap_or_else(|| "configuration".into());
+                let difference = crate::eval::results::first_difference(&existing, identity);
                 return Err(ResultsError::OtherConfiguration {
                     dir: dir.to_path_buf(),
                     difference,

@@ -403,20 +403,11 @@ pub fn run_sweep(
         .collect();
     let summaries = dir.summarise(&cells, &wanted, &config.seeds);
     let parameters: Vec<String> = config.grid.keys().cloned().collect();
-    let mujoco = dir
-        .finished()
-        .iter()
-        .map(|e| e.episode.row.mujoco_version.as_str())
-        .find(|v| !v.is_empty())
-        .unwrap_or("unknown (no episode reached the sim)")
-        .to_string();
     let summary = serde_json::json!({
         "config": config,
-        "versions": {
-            "gaitgap": env!("CARGO_PKG_VERSION"),
-            "bridge_protocol": crate::bridge::layout::PROTOCOL_VERSION,
-            "mujoco": mujoco,
-        },
+        "versions": crate::eval::versions(
+            dir.finished().iter().map(|e| e.episode.row.mujoco_version.as_str())
+        ),
         "runs": total,
         "rejected_episodes": loaded.rejected.iter().map(ToString::to_string).collect::<Vec<_>>(),
         "this_run": {

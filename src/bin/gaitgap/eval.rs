@@ -1,6 +1,5 @@
 //! `gaitgap eval`: a policy on an episode file with one embodiment, with a progress bar and VLN-PE's table.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use gaitgap::eval::{evaluate, EvalConfig, EvalSummary, PolicyKind, Progress};
@@ -68,20 +67,8 @@ pub struct EvalArgs {
 }
 
 fn progress_printer(quiet: bool) -> impl FnMut(&Progress) {
-    let tty = std::io::stderr().is_terminal();
+    let bar = crate::progress::ProgressBar::new(quiet);
     move |p: &Progress| {
-        if quiet {
-            return;
-        }
-        let eta = if p.run_now > 0 && p.done < p.total {
-            let per = p.elapsed_s / p.run_now as f64;
-            format!(", ETA {:.0} s", per * (p.total - p.done) as f64)
-        } else {
-            String::new()
-        };
-        let width = 30;
-        let filled = (width * p.done).checked_div(p.total).unwrap_or(width);
-        let bar = format!("{}{}", "#".repeat(filled), "-".repeat(width - filled));
         let last = p
             .last
             .as_ref()
@@ -92,14 +79,7 @@ fn progress_printer(quiet: bool) -> impl FnMut(&Progress) {
                 )
             })
             .unwrap_or_default();
-        if tty {
-            eprint!("\r\x1b[2K[{bar}] {}/{}{eta}{last}", p.done, p.total);
-            if p.done == p.total {
-                eprintln!();
-            }
-        } else {
-            eprintln!("[{bar}] {}/{}{eta}{last}", p.done, p.total);
-        }
+        bar.show(p.done, p.total, p.run_now, p.elapsed_s, &last);
     }
 }
 

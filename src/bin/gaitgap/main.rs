@@ -8,6 +8,7 @@ mod generate;
 mod layout;
 mod log_args;
 mod log_tools;
+mod progress;
 mod stand;
 mod sweep;
 mod view;
