@@ -95,7 +95,7 @@ fn write_episode(path: &Path, config: &LogConfig) -> gaitgap::log::LogSummary {
         log.transforms(
             t_ns,
             world_from_base(tick),
-            gaitgap::log::optical_from_mujoco_camera(),
+            gaitgap::robot::camera::mujoco_camera_from_optical(),
         )
         .unwrap();
         if log.should_log_joints(t_ns) {

@@ -137,7 +137,7 @@ pub struct PartialScan {
 
 /// Counts what a killed writer left: every message up to the first damaged or missing record, with chunk
 /// CRCs checked. An intact file scans with `error == None`. This does not repair the file; run
-/// `rerun mcap check --recover FILE` or `mcap recover FILE -o FIXED` for that.
+/// [`recover_file`](super::recover_file) for that.
 pub fn scan_partial(path: &Path) -> Result<PartialScan, LogError> {
     let bytes = read(path)?;
     let mut scan = PartialScan {

@@ -28,12 +28,11 @@
 //! zstd chunks of about [`LogConfig::chunk_size`] bytes, closed also after
 //! [`LogConfig::max_chunk_duration_s`] of sim time, straight to the `File`. A killed run therefore leaves
 //! every finished episode's file complete and the running one with every closed chunk intact but no
-//! summary or footer. To open such a file: `rerun mcap convert --recover FILE --application-id gaitgap -o
-//! FILE.rrd` (rerun-sdk 0.41; `rerun mcap check --recover FILE` reports what it recovers), or the Go
-//! `mcap recover FILE -o FIXED.mcap`; [`check::scan_partial`] counts what is recoverable.
+//! summary or footer. [`recover_file`] (`gaitgap log recover`) rewrites its intact chunks into a complete file;
+//! Rerun reads it as it is with `--recover`; [`check::scan_partial`] counts what is recoverable.
 //!
 //! **Camera frame.** `base_from_camera` must be the optical frame (x right, y down, z forward). A MuJoCo
-//! camera looks along its −z with y up; convert with [`optical_from_mujoco_camera`].
+//! camera looks along its −z with y up; `gaitgap::robot::camera::mujoco_camera_from_optical` converts.
 //!
 //! Dependency rule: `log` imports only std, nalgebra, serde and its writing crates; nothing of the rest of
 //! gaitgap, so any stage can log.
@@ -55,7 +54,7 @@ use std::thread::JoinHandle;
 
 use crossbeam_channel::Sender;
 use mcap::records::Metadata;
-use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3};
 
 pub use bench::{measure_caller_cost, CallerCost};
 pub use check::{validate_file, FileReport, PartialScan, TopicReport};
@@ -234,16 +233,6 @@ pub struct LogSummary {
     pub per_topic: BTreeMap<String, u64>,
 }
 
-/// `camera_from_optical`: turns a MuJoCo camera frame (looks along −z, y up) into the optical frame
-/// (z forward, y down) by a half turn about x. `base_from_camera = base_from_mujoco_camera *
-/// optical_from_mujoco_camera()`.
-pub fn optical_from_mujoco_camera() -> Isometry3<f64> {
-    Isometry3::from_parts(
-        nalgebra::Translation3::identity(),
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
-    )
-}
-
 /// Writes one episode's MCAP file on a background thread. Call [`EpisodeLog::finish`]; dropping it instead
 /// still finishes the file (without metrics) and prints any error to stderr.
 #[derive(Debug)]
@@ -361,7 +350,7 @@ impl EpisodeLog {
     }
 
     /// `/tf` (world → base, base → camera) and `/robot/pose` (the base in `world`) at sim time `t_ns`.
-    /// `base_from_camera` is the optical camera frame (see [`optical_from_mujoco_camera`]).
+    /// `base_from_camera` is the optical camera frame (`robot::camera::CameraMount` computes it).
     pub fn transforms(
         &self,
         t_ns: u64,
