@@ -11,6 +11,7 @@ use nalgebra::{Isometry3, Point3};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{ActionOutcome, DiscreteAction, Pose2, VelocityCommand};
+use crate::log::schedule::Every;
 use crate::log::{self, EpisodeLog, EventLevel, LogError, LogSummary};
 use crate::robot::{CameraConfig, CameraFrame, RobotState};
 use crate::safety::{Termination, TerminationReason};
@@ -68,37 +69,6 @@ impl RecordConfig {
             camera.validate().map_err(|e| e.to_string())?;
         }
         Ok(())
-    }
-}
-
-/// A due-time schedule on sim time [ns]; an interval of 0 never fires.
-#[derive(Clone, Copy, Debug)]
-struct Every {
-    interval_ns: u64,
-    next_ns: u64,
-}
-
-impl Every {
-    fn hz(rate: f64) -> Every {
-        let interval_ns = if rate > 0.0 { (1e9 / rate) as u64 } else { 0 };
-        Every {
-            interval_ns,
-            next_ns: 0,
-        }
-    }
-
-    /// Whether `t_ns` is due; a yes schedules the next.
-    fn due(&mut self, t_ns: u64) -> bool {
-        if self.interval_ns == 0 || t_ns < self.next_ns {
-            return false;
-        }
-        self.next_ns = (t_ns / self.interval_ns + 1) * self.interval_ns;
-        true
-    }
-
-    /// Whether `t_ns` would be due, without scheduling.
-    fn would_be_due(&self, t_ns: u64) -> bool {
-        self.interval_ns != 0 && t_ns >= self.next_ns
     }
 }
 
@@ -284,7 +254,7 @@ impl EpisodeRecorder {
         let step = self.actions;
         self.actions += 1;
         self.last_velocity = None;
-        self.velocity_events.next_ns = 0;
+        self.velocity_events.reset();
         self.log.event(
             self.t_ns(time),
             EventLevel::Info,
@@ -369,21 +339,6 @@ impl EpisodeRecorder {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn schedules_fire_once_per_interval_and_zero_never() {
-        let mut every = Every::hz(2.0);
-        let fired: Vec<u64> = (0..=20)
-            .map(|i| i * 100_000_000)
-            .filter(|&t| every.due(t))
-            .collect();
-        assert_eq!(
-            fired,
-            vec![0, 500_000_000, 1_000_000_000, 1_500_000_000, 2_000_000_000]
-        );
-        let mut never = Every::hz(0.0);
-        assert!(!(0..10).any(|i| never.due(i * 1_000_000_000)));
-    }
 
     #[test]
     fn invalid_rates_are_refused_naming_the_key() {

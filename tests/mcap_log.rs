@@ -82,7 +82,7 @@ fn world_from_base(tick: u64) -> Isometry3<f64> {
 /// Writes the synthetic episode: 10 frames, 100 ticks of transforms, joint states at 50 Hz of a 50 Hz loop,
 /// 5 events, reference path and goal once, trajectory every 10 ticks.
 fn write_episode(path: &Path, config: &LogConfig) -> gaitgap::log::LogSummary {
-    let log = EpisodeLog::create(path, &meta(), config).unwrap();
+    let mut log = EpisodeLog::create(path, &meta(), config).unwrap();
     let names = joint_names();
     let reference: Vec<Point3<f64>> = (0..20)
         .map(|i| Point3::new(i as f64 * 0.1, 0.0, 0.0))

@@ -44,11 +44,11 @@ pub mod config;
 pub mod foxglove_msgs;
 pub mod recover;
 pub mod ros2;
+pub mod schedule;
 mod writer;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
@@ -242,9 +242,8 @@ pub struct EpisodeLog {
     thread: Option<JoinHandle<Result<WriterStats, LogError>>>,
     /// The writer's first error, as text, for the calls after it stopped.
     failure: Arc<Mutex<Option<String>>>,
-    joint_state_interval_ns: u64,
-    /// Sim time from which the next joint state is due [ns].
-    next_joint_state_ns: AtomicU64,
+    /// When the next joint state is due (`None`: every call, `joint_state_rate_hz` ≤ 0).
+    joint_schedule: Option<schedule::Every>,
 }
 
 impl EpisodeLog {
@@ -298,8 +297,10 @@ impl EpisodeLog {
             commands: Some(commands),
             thread: Some(thread),
             failure,
-            joint_state_interval_ns: config.joint_state_interval_ns(),
-            next_joint_state_ns: AtomicU64::new(0),
+            joint_schedule: match config.joint_state_interval_ns() {
+                0 => None,
+                interval => Some(schedule::Every::interval_ns(interval)),
+            },
         })
     }
 
@@ -367,20 +368,10 @@ impl EpisodeLog {
     /// Whether a joint state is due at `t_ns` under [`LogConfig::joint_state_rate_hz`]; a `true` answer
     /// schedules the next one. Call once per tick, then [`EpisodeLog::joint_states`] when it says so.
     /// Ticks up to 1 % of the interval early still count, so a 50 Hz loop logs every tick at 50 Hz.
-    pub fn should_log_joints(&self, t_ns: u64) -> bool {
-        let interval = self.joint_state_interval_ns;
-        if interval == 0 {
-            return true;
-        }
-        let t_late = t_ns.saturating_add(interval / 100);
-        if t_late < self.next_joint_state_ns.load(Ordering::Relaxed) {
-            return false;
-        }
-        let next = (t_late / interval)
-            .saturating_add(1)
-            .saturating_mul(interval);
-        self.next_joint_state_ns.store(next, Ordering::Relaxed);
-        true
+    pub fn should_log_joints(&mut self, t_ns: u64) -> bool {
+        self.joint_schedule
+            .as_mut()
+            .is_none_or(|every| every.due(t_ns))
     }
 
     /// `/joint_states`: per named joint, position [rad], velocity [rad/s] and effort [N·m]. Logs every
@@ -588,23 +579,5 @@ mod tests {
             matches!(finished, Err(LogError::Mcap { .. })),
             "{finished:?}"
         );
-    }
-
-    #[test]
-    fn joints_are_due_at_the_configured_rate_with_tolerance_for_rounding() {
-        let dir = std::env::temp_dir().join(format!("gaitgap-log-unit-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let config = LogConfig {
-            joint_state_rate_hz: 50.0,
-            ..LogConfig::default()
-        };
-        let log = EpisodeLog::create(&dir.join("rate.mcap"), &EpisodeLogMeta::default(), &config)
-            .unwrap();
-        // A 100 Hz loop whose times are rounded down by 1 ns: every second tick is due.
-        let due: Vec<bool> = (0..6u64)
-            .map(|i| log.should_log_joints((i * 10_000_000).saturating_sub(1)))
-            .collect();
-        assert_eq!(due, vec![true, false, true, false, true, false]);
-        log.finish(&BTreeMap::new()).unwrap();
     }
 }
