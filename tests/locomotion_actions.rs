@@ -114,8 +114,6 @@ fn h1_40_forward_then_24_left_without_falling() {
 }
 
 #[test]
-#[ignore = "known failure (issue 3 open): pressed against the wall the H1 slides sideways 0.03-0.04 m/s, so it \
-            moves more than 0.2 m per 12.5 s window"]
 fn h1_walking_into_a_wall_is_stuck_not_fallen() {
     walking_into_a_wall_is_stuck("h1");
 }

@@ -5,7 +5,11 @@
 //! Each decision: plan a line-of-sight-simplified shortest path on the navigation grid from the measured position
 //! to the goal; STOP if the remaining geodesic distance is below `stop_distance_m`; otherwise aim at the first
 //! waypoint at least `lookahead_m` away and TURN toward it if it is more than half a turn off the heading, else go
-//! FORWARD.
+//! FORWARD. It never undoes its previous turn by less than a whole turn: the measured position sways a few
+//! centimetres with every step of a walking body, which moves the bearing to a waypoint 0.3 m ahead by several
+//! degrees, and a bearing near the half-turn threshold then flips TURN_LEFT / TURN_RIGHT for ever (an H1 episode
+//! was declared stuck after 12.5 s of this). Going FORWARD with an error of under one turn is what the follower
+//! would do had the earlier turn landed a little short.
 
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
@@ -46,6 +50,8 @@ pub struct OraclePolicy {
     planner: GridPlanner,
     config: OracleConfig,
     goal: Point2<f64>,
+    /// The action emitted at the previous decision of this episode.
+    last_action: Option<DiscreteAction>,
 }
 
 impl OraclePolicy {
@@ -55,6 +61,29 @@ impl OraclePolicy {
             planner,
             config,
             goal: Point2::origin(),
+            last_action: None,
+        }
+    }
+
+    /// The action for a heading error `error` [rad] (positive: the target is to the left).
+    fn action_for(&self, error: f64) -> DiscreteAction {
+        let turn = self.config.turn_deg.to_radians();
+        let wanted = if error > 0.5 * turn {
+            DiscreteAction::TurnLeft
+        } else if error < -0.5 * turn {
+            DiscreteAction::TurnRight
+        } else {
+            DiscreteAction::Forward
+        };
+        let undoes_last_turn = matches!(
+            (self.last_action, wanted),
+            (Some(DiscreteAction::TurnLeft), DiscreteAction::TurnRight)
+                | (Some(DiscreteAction::TurnRight), DiscreteAction::TurnLeft)
+        );
+        if undoes_last_turn && error.abs() < turn {
+            DiscreteAction::Forward
+        } else {
+            wanted
         }
     }
 
@@ -73,6 +102,7 @@ impl Policy for OraclePolicy {
 
     fn reset(&mut self, episode: &EpisodeContext) -> Result<(), PolicyError> {
         self.goal = Point2::new(episode.goal.x, episode.goal.y);
+        self.last_action = None;
         Ok(())
     }
 
@@ -107,14 +137,88 @@ impl Policy for OraclePolicy {
             .unwrap_or(self.goal);
         let bearing = (target.y - measured.y).atan2(target.x - measured.x);
         let error = wrap_angle(bearing - observation.pose.yaw);
-        let half_turn = 0.5 * self.config.turn_deg.to_radians();
-        let action = if error > half_turn {
-            DiscreteAction::TurnLeft
-        } else if error < -half_turn {
-            DiscreteAction::TurnRight
-        } else {
-            DiscreteAction::Forward
-        };
+        let action = self.action_for(error);
+        self.last_action = Some(action);
         Ok(vec![action])
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::control::Pose2;
+    use crate::nav::{CellState, OccupancyGrid};
+    use nalgebra::Point3;
+
+    /// An open 6 m × 2 m room of 0.1 m cells, goal 5 m along +x from a start at (0.5, 1.0).
+    fn oracle_in_open_room() -> OraclePolicy {
+        let (w, h) = (60, 20);
+        let grid = OccupancyGrid {
+            origin_xy: Point2::new(0.0, 0.0),
+            resolution_m: 0.1,
+            width: w,
+            height: h,
+            cells: vec![CellState::Free; w * h],
+        };
+        let mut oracle = OraclePolicy::new(GridPlanner::new(grid), OracleConfig::default());
+        oracle
+            .reset(&EpisodeContext {
+                episode_id: "t".into(),
+                instruction: String::new(),
+                goal: Point3::new(5.5, 1.0, 0.0),
+                index: 0,
+            })
+            .unwrap();
+        oracle
+    }
+
+    fn decide(oracle: &mut OraclePolicy, yaw_deg: f64) -> DiscreteAction {
+        let observation = Observation {
+            pose: Pose2 {
+                x: 0.5,
+                y: 1.0,
+                yaw: yaw_deg.to_radians(),
+            },
+            step: 0,
+            time_s: 0.0,
+        };
+        oracle.act(&observation).unwrap()[0]
+    }
+
+    #[test]
+    fn turns_toward_the_goal_and_goes_forward_when_within_half_a_turn() {
+        let mut oracle = oracle_in_open_room();
+        assert_eq!(decide(&mut oracle, 30.0), DiscreteAction::TurnRight);
+        let mut oracle = oracle_in_open_room();
+        assert_eq!(decide(&mut oracle, -30.0), DiscreteAction::TurnLeft);
+        let mut oracle = oracle_in_open_room();
+        assert_eq!(decide(&mut oracle, 7.0), DiscreteAction::Forward);
+    }
+
+    /// After a left turn that overshot by 8° (more than half a turn, less than a whole one) it goes forward
+    /// instead of turning back; a whole turn or more off, it does turn back.
+    #[test]
+    fn never_undoes_its_last_turn_by_less_than_a_whole_turn() {
+        let mut oracle = oracle_in_open_room();
+        assert_eq!(decide(&mut oracle, -10.0), DiscreteAction::TurnLeft);
+        assert_eq!(decide(&mut oracle, 8.0), DiscreteAction::Forward);
+        // The forward in between clears the memory: now the same error is turned away.
+        assert_eq!(decide(&mut oracle, 8.0), DiscreteAction::TurnRight);
+        let mut oracle = oracle_in_open_room();
+        assert_eq!(decide(&mut oracle, -10.0), DiscreteAction::TurnLeft);
+        assert_eq!(decide(&mut oracle, 20.0), DiscreteAction::TurnRight);
+        // A new episode forgets the last action.
+        let mut oracle = oracle_in_open_room();
+        assert_eq!(decide(&mut oracle, 10.0), DiscreteAction::TurnRight);
+        oracle
+            .reset(&EpisodeContext {
+                episode_id: "u".into(),
+                instruction: String::new(),
+                goal: Point3::new(5.5, 1.0, 0.0),
+                index: 1,
+            })
+            .unwrap();
+        assert_eq!(decide(&mut oracle, -10.0), DiscreteAction::TurnLeft);
     }
 }

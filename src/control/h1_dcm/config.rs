@@ -65,6 +65,12 @@ pub struct H1DcmConfig {
     pub leg_kp: f64,
     /// Leg joint damping [N·m·s/rad] (default: 20).
     pub leg_kd: f64,
+    /// Hip roll stiffness, both legs, instead of `leg_kp` [N·m/rad] (default: 3200). In single support the
+    /// stance hip roll alone holds the pelvis level over the foot (the ankle has no roll joint); at `leg_kp` it
+    /// gave way by ±3.5° every step and the sway grew into roll falls during turns.
+    pub hip_roll_kp: f64,
+    /// Hip roll damping instead of `leg_kd` [N·m·s/rad] (default: 80).
+    pub hip_roll_kd: f64,
     /// Add MuJoCo's bias torque (gravity, Coriolis) as feed-forward on every joint (default: true).
     pub gravity_feedforward: bool,
     /// Add the stance-contact feed-forward −Jᵀ(0, 0, M g), split evenly in double support (default: true).
@@ -112,6 +118,8 @@ impl Default for H1DcmConfig {
             settle_time: 1.0,
             leg_kp: 800.0,
             leg_kd: 20.0,
+            hip_roll_kp: 3200.0,
+            hip_roll_kd: 80.0,
             gravity_feedforward: true,
             contact_feedforward: true,
             stance_load_ahead: 0.0,
@@ -138,7 +146,7 @@ impl H1DcmConfig {
 
     /// Checks the invariants the controller relies on.
     pub fn validate(&self) -> Result<(), ControlError> {
-        let positive: [(&'static str, f64); 11] = [
+        let positive: [(&'static str, f64); 12] = [
             ("step_time", self.step_time),
             ("step_width", self.step_width),
             ("pelvis_height", self.pelvis_height),
@@ -148,6 +156,7 @@ impl H1DcmConfig {
             ("yaw_accel_limit", self.yaw_accel_limit),
             ("settle_time", self.settle_time),
             ("leg_kp", self.leg_kp),
+            ("hip_roll_kp", self.hip_roll_kp),
             ("leg.thigh_length", self.leg.thigh_length),
             ("leg.shank_length", self.leg.shank_length),
         ];
@@ -160,7 +169,7 @@ impl H1DcmConfig {
                 });
             }
         }
-        let non_negative: [(&'static str, f64); 8] = [
+        let non_negative: [(&'static str, f64); 9] = [
             ("step_height", self.step_height),
             ("raibert_gain", self.raibert_gain),
             ("integral_gain", self.integral_gain),
@@ -168,6 +177,7 @@ impl H1DcmConfig {
             ("min_step_width", self.min_step_width),
             ("max_hip_yaw", self.max_hip_yaw),
             ("leg_kd", self.leg_kd),
+            ("hip_roll_kd", self.hip_roll_kd),
             ("decimation", f64::from(self.decimation) - 1.0),
         ];
         for (field, value) in non_negative {

@@ -15,7 +15,8 @@
 //! Each tick: the ramped command integrates the walking heading; the swing foot heads for the foothold of
 //! [`FootholdRule`]; the stance foot stays fixed in the world with its touchdown yaw; the legs are solved by
 //! [`LegGeometry::inverse`] in a level pelvis frame at the measured pelvis xy, the walking heading and fixed height;
-//! torques are `kp (q* − q) − kd q̇ + bias − Jᵀ(0, 0, M g)` (the last on stance legs only, with the force taken
+//! torques are `kp (q* − q) − kd q̇ + bias − Jᵀ(0, 0, M g)` (hip roll with its own, stiffer gains: it alone
+//! holds the pelvis level over the stance foot) (the last on stance legs only, with the force taken
 //! `stance_load_ahead` ahead of the ankle, default at the ankle), applied by the sim. Footholds keep at least
 //! `min_step_width` laterally from the stance ankle so the feet never cross.
 //! `update` does not allocate.
@@ -42,6 +43,9 @@ use crate::robot::{JointCommand, Robot, RobotState};
 
 /// Positions of the pitch joints (hip pitch, knee, ankle) in [`LegAngles::JOINTS`].
 const PITCH_JOINTS: [usize; 3] = [2, 3, 4];
+
+/// Position of the hip roll joint in [`LegAngles::JOINTS`].
+const HIP_ROLL: usize = 1;
 
 /// Heel and toe of the H1 sole relative to the ankle, a little inside the contact capsules [m].
 const SOLE_X: [f64; 2] = [-0.04, 0.14];
@@ -356,8 +360,13 @@ impl H1Dcm {
             let [lo, hi] = leg.range[k];
             out.q_target[j] = angles[k].clamp(lo, hi);
             out.dq_target[j] = 0.0;
-            out.kp[j] = self.config.leg_kp;
-            out.kd[j] = self.config.leg_kd;
+            if k == HIP_ROLL {
+                out.kp[j] = self.config.hip_roll_kp;
+                out.kd[j] = self.config.hip_roll_kd;
+            } else {
+                out.kp[j] = self.config.leg_kp;
+                out.kd[j] = self.config.leg_kd;
+            }
             let mut tau = 0.0;
             if self.config.gravity_feedforward {
                 tau += state.bias_torque[j];
