@@ -23,3 +23,4 @@ pub mod scenegen;
 pub mod session;
 pub mod sweep;
 pub mod walker;
+pub mod workers;

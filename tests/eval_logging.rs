@@ -46,6 +46,7 @@ fn logged_eval(
             camera: Some(CameraConfig::preset(CameraPreset::R2rCe)),
             ..RecordConfig::default()
         }),
+        workers: 1,
     };
     evaluate(&common::paths(), &config, &mut |_| {}).expect("evaluate");
     let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");

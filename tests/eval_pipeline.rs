@@ -44,6 +44,7 @@ fn config(
         metrics: MetricsConfig::default(),
         max_actions: 500,
         record: None,
+        workers: 1,
     }
 }
 
@@ -114,6 +115,29 @@ fn go2_closed_loop_oracle_meets_the_success_and_fall_targets() {
 }
 
 #[test]
+fn h1_closed_loop_oracle_meets_the_success_and_fall_targets() {
+    let out = scratch("h1");
+    let summary = run(&EvalConfig {
+        workers: 2,
+        ..config(
+            "h1",
+            ExecutionMode::ClosedLoop,
+            &builtin_episodes(),
+            &out,
+            None,
+        )
+    });
+    let a = &summary.aggregate;
+    assert!(
+        a.vln_ce.sr.rate >= 0.85,
+        "H1 SR {:?}; terminations {:?}",
+        a.vln_ce.sr,
+        a.terminations
+    );
+    assert!(a.fall_rate.rate <= 0.10, "H1 FR {:?}", a.fall_rate);
+}
+
+#[test]
 fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
     let (a, b) = (scratch("det-a"), scratch("det-b"));
     let first = run(&config(
@@ -136,13 +160,17 @@ fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
         (0, 2),
         "a finished run does no work"
     );
-    run(&config(
-        "go2",
-        ExecutionMode::ClosedLoop,
-        &builtin_episodes(),
-        &b,
-        Some(2),
-    ));
+    // Two pairs in parallel give the same rows (in the same order) as one.
+    run(&EvalConfig {
+        workers: 2,
+        ..config(
+            "go2",
+            ExecutionMode::ClosedLoop,
+            &builtin_episodes(),
+            &b,
+            Some(2),
+        )
+    });
     assert_eq!(csv_without_timings(&a), csv_without_timings(&b));
     // Extending the limit runs only the missing episode.
     let more = run(&config(

@@ -86,6 +86,9 @@ pub struct EvalConfig {
     pub max_actions: usize,
     /// Write one MCAP log per episode under `out/mcap/` (default none).
     pub record: Option<crate::recorder::RecordConfig>,
+    /// Episodes run at once, each a sim/controller pair (default 1). With more than one, each pair is pinned to
+    /// its own core and waits with futexes; no result depends on this.
+    pub workers: usize,
 }
 
 /// Progress after each episode.
@@ -191,6 +194,12 @@ pub fn versions<'a>(mujoco_per_episode: impl Iterator<Item = &'a str>) -> serde_
     })
 }
 
+/// Seed of the random policy for the episode at `index` of the file: a run's seed mixed with the index, so an
+/// episode's actions do not depend on which episodes ran before it.
+pub fn random_policy_seed(seed: u64, index: usize) -> u64 {
+    seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
 /// Runs the evaluation, calling `on_progress` after each episode.
 pub fn evaluate(
     paths: &ProjectPaths,
@@ -212,6 +221,7 @@ pub fn evaluate(
     if let Some(limit) = config.limit {
         episodes.truncate(limit);
     }
+    let episodes_total = episodes.len();
     let run_config = RunConfig {
         robot: config.robot.clone(),
         exec: config.mode.as_str().to_string(),
@@ -262,11 +272,42 @@ pub fn evaluate(
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
+    // Scenes and navigation grids are resolved (and cached on disk) here, once, before any worker starts.
     let mut planners: BTreeMap<PathBuf, Result<GridPlanner, String>> = BTreeMap::new();
-    let mut random = RandomPolicy::new(config.seed, 0.02);
+    let mut jobs = std::collections::VecDeque::new();
+    let mut refused = Vec::new();
+    for (index, episode) in episodes {
+        if finished.contains(episode.id()) {
+            continue;
+        }
+        let prepared = resolve_scene(episode.scene_id(), &paths.scenes_dir(), &episodes_dir)
+            .map_err(|not_found| not_found.to_string())
+            .and_then(|scene| {
+                let planner = planners
+                    .entry(scene.clone())
+                    .or_insert_with(|| {
+                        grid_for_scene(paths, &scene, &nav_config)
+                            .map(GridPlanner::new)
+                            .map_err(|e: NavError| e.to_string())
+                    })
+                    .clone()?;
+                check_feasible(&config.episodes, index, episode, &planner)?;
+                Ok((scene, planner))
+            });
+        match prepared {
+            Ok((scene, planner)) => jobs.push_back((index, episode, scene, planner)),
+            Err(text) => refused.push(error_episode(episode, text)),
+        }
+    }
+    let pool = crate::workers::WorkerPool {
+        workers: config.workers.max(1),
+        pin_cores: config.workers > 1,
+    };
+    // Co-located pairs must not spin; a single pair keeps the session default (hybrid).
+    let wait = (pool.workers > 1).then_some(crate::bridge::WaitStrategy::Futex);
     let started = Instant::now();
     let (mut run_now, mut sim_total) = (0usize, 0.0f64);
-    let total = episodes.len();
+    let total = episodes_total;
     on_progress(&Progress {
         done: resumed,
         total,
@@ -275,65 +316,16 @@ pub fn evaluate(
         run_now: 0,
     });
     let mut done = resumed;
-    for (index, episode) in episodes {
-        if finished.contains(episode.id()) {
-            continue;
-        }
-        let scene = resolve_scene(episode.scene_id(), &paths.scenes_dir(), &episodes_dir);
-        let outcome = match scene {
-            Err(not_found) => error_episode(episode, not_found.to_string()),
-            Ok(scene) => {
-                let planner = planners
-                    .entry(scene.clone())
-                    .or_insert_with(|| {
-                        grid_for_scene(paths, &scene, &nav_config)
-                            .map(GridPlanner::new)
-                            .map_err(|e: NavError| e.to_string())
-                    })
-                    .clone();
-                match planner
-                    .and_then(|p| check_feasible(&config.episodes, index, episode, &p).map(|()| p))
-                {
-                    Err(text) => error_episode(episode, text),
-                    Ok(planner) => {
-                        let mut oracle;
-                        let mut forward = ForwardPolicy;
-                        let policy: &mut dyn Policy = match config.policy {
-                            PolicyKind::Oracle => {
-                                oracle =
-                                    OraclePolicy::new(planner.clone(), OracleConfig::default());
-                                &mut oracle
-                            }
-                            PolicyKind::Random => &mut random,
-                            PolicyKind::Forward => &mut forward,
-                        };
-                        let finished = run_episode(
-                            EpisodeSetup {
-                                paths,
-                                robot: &config.robot,
-                                mode: config.mode,
-                                scene: &scene,
-                                policy,
-                                geodesic: &planner,
-                                metrics: &config.metrics,
-                                max_actions: config.max_actions,
-                                index,
-                                record: record.as_ref(),
-                                noise: None,
-                                wait: None,
-                            },
-                            episode,
-                        );
-                        sim_total += finished.row.sim_time_s;
-                        finished
-                    }
-                }
-            }
-        };
+    let mut record_error = None;
+    let mut report = |outcome: FinishedEpisode| {
         run_now += 1;
         done += 1;
+        sim_total += outcome.row.sim_time_s;
         let row = outcome.row.clone();
-        results.record(outcome)?;
+        if let Err(e) = results.record(outcome) {
+            record_error = Some(e);
+            return std::ops::ControlFlow::Break(());
+        }
         on_progress(&Progress {
             done,
             total,
@@ -341,6 +333,60 @@ pub fn evaluate(
             elapsed_s: started.elapsed().as_secs_f64(),
             run_now,
         });
+        std::ops::ControlFlow::Continue(())
+    };
+    let mut stopped = false;
+    for outcome in refused {
+        if report(outcome).is_break() {
+            stopped = true;
+            break;
+        }
+    }
+    let run_job = |(index, episode, scene, planner): (usize, &Episode, PathBuf, GridPlanner)| {
+        let mut oracle;
+        let mut random;
+        let mut forward = ForwardPolicy;
+        let policy: &mut dyn Policy = match config.policy {
+            PolicyKind::Oracle => {
+                oracle = OraclePolicy::new(planner.clone(), OracleConfig::default());
+                &mut oracle
+            }
+            PolicyKind::Random => {
+                // Seeded per (seed, episode index): the same whatever ran before, resumed or in parallel.
+                random = RandomPolicy::new(random_policy_seed(config.seed, index), 0.02);
+                &mut random
+            }
+            PolicyKind::Forward => &mut forward,
+        };
+        run_episode(
+            EpisodeSetup {
+                paths,
+                robot: &config.robot,
+                mode: config.mode,
+                scene: &scene,
+                policy,
+                geodesic: &planner,
+                metrics: &config.metrics,
+                max_actions: config.max_actions,
+                index,
+                record: record.as_ref(),
+                noise: None,
+                wait,
+            },
+            episode,
+        )
+    };
+    if !stopped {
+        pool.run(jobs, run_job, |outcome| {
+            // An episode cut short by Ctrl-C is not a result: it runs again next time.
+            if crate::bridge::interrupt::requested() {
+                return std::ops::ControlFlow::Break(());
+            }
+            report(outcome)
+        });
+    }
+    if let Some(e) = record_error {
+        return Err(e.into());
     }
     let wall = started.elapsed().as_secs_f64();
     let episodes_per_minute = if wall > 0.0 {

@@ -7,8 +7,8 @@
 //! `(seed, episode index)`, its policy is built fresh.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::sync::{mpsc, Mutex};
 use std::time::Instant;
 
 use super::config::SweepConfig;
@@ -71,25 +71,8 @@ pub struct SweepRun {
     pub plots: Vec<PathBuf>,
 }
 
-/// How to run a sweep (none of it changes a result).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Execution {
-    /// Parallel sim/controller pairs (at least 1).
-    pub workers: usize,
-    /// Pin worker k and the sims it spawns to the k-th allowed CPU (round robin), so each pair shares one core with
-    /// futex waits, as `bridge.md` recommends for throughput (default true).
-    pub pin_cores: bool,
-}
-
-impl Execution {
-    /// `workers` pairs, pinned one per core.
-    pub fn new(workers: usize) -> Execution {
-        Execution {
-            workers,
-            pin_cores: true,
-        }
-    }
-}
+/// How to run a sweep (none of it changes a result): the shared worker pool.
+pub type Execution = crate::workers::WorkerPool;
 
 /// One run to do.
 #[derive(Clone, Copy, Debug)]
@@ -158,10 +141,7 @@ impl Plan<'_> {
             }
             PolicyKind::Random => {
                 // Seeded per (seed, episode), so it does not depend on which episodes a worker ran before.
-                random = RandomPolicy::new(
-                    job.seed ^ (*index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-                    0.02,
-                );
+                random = RandomPolicy::new(crate::eval::random_policy_seed(job.seed, *index), 0.02);
                 &mut random
             }
             PolicyKind::Forward => &mut forward,
@@ -225,12 +205,6 @@ pub fn run_sweep(
 ) -> Result<SweepRun, SweepError> {
     config.validate()?;
     let workers = execution.workers.max(1);
-    // Without an affinity list (unusual) the workers simply run unpinned.
-    let cpus = if execution.pin_cores {
-        crate::bridge::affinity::allowed_cpus().unwrap_or_default()
-    } else {
-        Vec::new()
-    };
     let cells = cells(config)?;
     let mut robots = BTreeMap::new();
     for robot in &config.robots {
@@ -327,50 +301,21 @@ pub fn run_sweep(
         elapsed_s: 0.0,
         last: None,
     });
-    let pending = queue.len();
-    let queue = Mutex::new(queue);
     let mut record_error = None;
-    std::thread::scope(|scope| {
-        let (sender, receiver) = mpsc::channel::<SweepEpisode>();
-        for worker in 0..workers.min(pending.max(1)) {
-            let sender = sender.clone();
-            let (queue, plan) = (&queue, &plan);
-            let cpu = (!cpus.is_empty()).then(|| cpus[worker % cpus.len()]);
-            scope.spawn(move || {
-                if let Some(cpu) = cpu {
-                    // Best effort: an unpinned pair is slower, not wrong.
-                    let _ = crate::bridge::affinity::pin_current_thread(cpu);
-                }
-                loop {
-                    if crate::bridge::interrupt::requested() {
-                        break;
-                    }
-                    let job = match queue.lock() {
-                        Ok(mut queue) => queue.pop_front(),
-                        Err(_) => None,
-                    };
-                    let Some(job) = job else { break };
-                    if sender.send(plan.run(job)).is_err() {
-                        break;
-                    }
-                }
-            });
-        }
-        drop(sender);
-        for episode in receiver {
+    execution.run(
+        queue,
+        |job| plan.run(job),
+        |episode| {
             // An episode cut short by Ctrl-C is not a result: it runs again next time.
             if crate::bridge::interrupt::requested() {
-                break;
+                return ControlFlow::Break(());
             }
             retried_now += usize::from(episode.attempts > 1);
             run_now += 1;
             let last = episode.clone();
             if let Err(e) = dir.record(episode) {
                 record_error = Some(e);
-                if let Ok(mut queue) = queue.lock() {
-                    queue.clear();
-                }
-                break;
+                return ControlFlow::Break(());
             }
             on_progress(&SweepProgress {
                 done: kept + run_now,
@@ -379,8 +324,9 @@ pub fn run_sweep(
                 elapsed_s: started.elapsed().as_secs_f64(),
                 last: Some(last),
             });
-        }
-    });
+            ControlFlow::Continue(())
+        },
+    );
     if let Some(e) = record_error {
         return Err(e.into());
     }

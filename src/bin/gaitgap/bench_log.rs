@@ -84,6 +84,8 @@ pub fn run(args: &LogBenchArgs) -> anyhow::Result<()> {
                 metrics: MetricsConfig::default(),
                 max_actions: 500,
                 record: record.clone(),
+                // One pair, so the configurations differ only in what they log.
+                workers: 1,
             };
             let started = std::time::Instant::now();
             evaluate(&paths, &config, &mut |_| {})?;

@@ -23,6 +23,9 @@ pub struct DemoArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Episodes run at once, each a sim/controller pair pinned to its own core (default: one per core).
+    #[arg(long)]
+    pub workers: Option<usize>,
     /// Do not write MCAP logs (the demo logs every episode by default).
     #[arg(long)]
     pub no_log: bool,
@@ -47,6 +50,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     } else {
         log_args.record_config(true)?
     };
+    let workers = crate::eval::workers_arg(args.workers)?;
     let paths = ProjectPaths::discover();
     let episodes = paths.scenes_dir().join("episodes").join("demo.json.gz");
     let out = if args.out.is_absolute() {
@@ -76,6 +80,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             metrics: MetricsConfig::default(),
             max_actions: 500,
             record: record.clone(),
+            workers,
         };
         if !args.json {
             eprintln!("gaitgap demo: {label} …");

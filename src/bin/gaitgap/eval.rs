@@ -53,6 +53,10 @@ pub struct EvalArgs {
     /// Seed of the random policy.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Episodes run at once, each a sim/controller pair pinned to its own core (default: one per core). No result
+    /// depends on it.
+    #[arg(long)]
+    pub workers: Option<usize>,
     /// Success radius [m].
     #[arg(long, default_value_t = 3.0)]
     pub success_distance: f64,
@@ -151,6 +155,15 @@ pub fn print_table(title: &str, summary: &EvalSummary) {
     );
 }
 
+/// `--workers`, defaulting to one per core.
+pub fn workers_arg(workers: Option<usize>) -> anyhow::Result<usize> {
+    let workers = workers.unwrap_or_else(crate::sweep::default_workers);
+    if workers == 0 {
+        anyhow::bail!("--workers must be at least 1");
+    }
+    Ok(workers)
+}
+
 pub fn config_of(args: &EvalArgs) -> anyhow::Result<EvalConfig> {
     if !(args.success_distance.is_finite() && args.success_distance > 0.0) {
         anyhow::bail!(
@@ -172,6 +185,7 @@ pub fn config_of(args: &EvalArgs) -> anyhow::Result<EvalConfig> {
         },
         max_actions: args.max_actions,
         record: args.log.record_config(false)?,
+        workers: workers_arg(args.workers)?,
     })
 }
 
