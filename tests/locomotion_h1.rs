@@ -75,6 +75,10 @@ struct Outcome {
     /// Sim time simulated per wall second.
     real_time_factor: f64,
     steps: u64,
+    /// Control period [s].
+    dt: f64,
+    /// The controller's settle after reset, before it follows commands [s].
+    settle_s: f64,
 }
 
 impl Outcome {
@@ -120,6 +124,8 @@ fn run(scenario: Scenario) -> Result<Outcome, Box<dyn std::error::Error>> {
         controller_us: Vec::with_capacity(ticks),
         real_time_factor: 0.0,
         steps: 0,
+        dt,
+        settle_s: controller.settle_s(),
     };
     let mut event = scenario.event;
     let mut last_yaw = session.state().base_yaw();
@@ -180,15 +186,28 @@ fn run(scenario: Scenario) -> Result<Outcome, Box<dyn std::error::Error>> {
     Ok(outcome)
 }
 
+/// Walks `vx` for 10 s of commanded motion after the controller's settle (the first `settle_s` the command is
+/// held at zero while the pelvis lowers and stepping starts, so counting it would hide a fast gait), measuring from
+/// the pose at the end of the settle.
 fn assert_tracks(vx: f64) -> TestResult {
-    let outcome = run(Scenario::walk(vx))?;
+    let settle_s = run(Scenario {
+        duration: 0.0,
+        ..Scenario::walk(0.0)
+    })?
+    .settle_s;
+    let outcome = run(Scenario {
+        duration: settle_s + EPISODE_S,
+        ..Scenario::walk(vx)
+    })?;
     assert_eq!(outcome.fell_at, None, "fell walking at {vx} m/s");
+    let settle_ticks = (settle_s / outcome.dt).round() as usize;
+    let start = outcome.trajectory[settle_ticks - 1];
+    let walked = outcome.end[0] - start[0];
     let commanded = vx * EPISODE_S;
-    let error = (outcome.forward() - commanded) / commanded;
+    let error = (walked - commanded) / commanded;
     assert!(
         error.abs() <= 0.2,
-        "walked {:.3} m for {commanded:.3} m commanded ({:+.1} %)",
-        outcome.forward(),
+        "walked {walked:.3} m in 10 s after the settle for {commanded:.3} m commanded ({:+.1} %)",
         100.0 * error
     );
     Ok(())

@@ -69,6 +69,8 @@ pub struct FootholdRule {
     pub raibert_gain: f64,
     /// Integral trim: foothold shift per metre of accumulated drift ∫(v − v*) dt [m/m].
     pub integral_gain: f64,
+    /// Step vector fed forward for a commanded velocity v, as a fraction of v·T [1].
+    pub step_length_scale: f64,
 }
 
 /// What the foothold rule needs at one tick.
@@ -104,7 +106,7 @@ impl FootholdRule {
         let cop = self.cop_reference(input.stance_ankle, input.heading);
         let dcm_at_touchdown = self.lipm.predict_dcm(input.dcm, cop, input.time_left);
         let offset = self.lipm.periodic_offset(
-            input.vel_cmd * self.step_time,
+            input.vel_cmd * (self.step_time * self.step_length_scale),
             self.step_time,
             self.step_width,
             input.swing_sign,
@@ -159,6 +161,7 @@ mod tests {
             cop_offset: 0.028,
             raibert_gain: 0.0,
             integral_gain: 0.0,
+            step_length_scale: 1.0,
         };
         let vel = Vector2::new(0.3, 0.0);
         let mut stance = Vector2::new(0.0, -0.11);
@@ -197,6 +200,7 @@ mod tests {
             cop_offset: 0.028,
             raibert_gain: 0.1,
             integral_gain: 0.3,
+            step_length_scale: 1.0,
         };
         let base = FootholdInput {
             stance_ankle: Vector2::new(0.0, 0.0),

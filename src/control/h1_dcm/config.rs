@@ -45,6 +45,10 @@ pub struct H1DcmConfig {
     /// Integral trim: foothold shift per metre of accumulated drift ∫(v − v*) dt; removes the steady velocity
     /// bias of the CoP model [m/m] (default: 0.0, off: its lateral part destabilises push recovery).
     pub integral_gain: f64,
+    /// Step vector fed forward for a commanded velocity v, as a fraction of the LIPM's v·T [1] (default: 0.7). On
+    /// this model the stepper walks ~30 % faster than the LIPM predicts (0.25 m/s for 10 s: 3.30 m at 1.0, 2.72 m
+    /// at 0.7); a larger Raibert gain or a sagittal integral trim destabilised discrete actions instead.
+    pub step_length_scale: f64,
     /// Bound on each heading-frame component of the accumulated drift (anti-windup) [m] (default: 0.3).
     pub max_drift: f64,
     /// Largest horizontal distance from the stance ankle to a foothold [m] (default: 0.6).
@@ -109,6 +113,7 @@ impl Default for H1DcmConfig {
             cop_offset: 0.035,
             raibert_gain: 0.1,
             integral_gain: 0.0,
+            step_length_scale: 0.7,
             max_drift: 0.3,
             max_step_reach: 0.6,
             min_step_width: 0.12,
@@ -146,7 +151,7 @@ impl H1DcmConfig {
 
     /// Checks the invariants the controller relies on.
     pub fn validate(&self) -> Result<(), ControlError> {
-        let positive: [(&'static str, f64); 12] = [
+        let positive: [(&'static str, f64); 13] = [
             ("step_time", self.step_time),
             ("step_width", self.step_width),
             ("pelvis_height", self.pelvis_height),
@@ -157,6 +162,7 @@ impl H1DcmConfig {
             ("settle_time", self.settle_time),
             ("leg_kp", self.leg_kp),
             ("hip_roll_kp", self.hip_roll_kp),
+            ("step_length_scale", self.step_length_scale),
             ("leg.thigh_length", self.leg.thigh_length),
             ("leg.shank_length", self.leg.shank_length),
         ];

@@ -171,6 +171,7 @@ impl H1Dcm {
             cop_offset: config.cop_offset,
             raibert_gain: config.raibert_gain,
             integral_gain: config.integral_gain,
+            step_length_scale: config.step_length_scale,
         };
         let ramp = CommandRamp::new(config.accel_limit, config.yaw_accel_limit);
         Ok(H1Dcm {
