@@ -93,7 +93,8 @@ def test_view_saves_a_recording_with_lines_and_a_layout(h1_log, tmp_path):
 
 def test_a_run_killed_mid_episode_leaves_earlier_files_valid_and_the_last_recoverable(tmp_path):
     out = tmp_path / "run"
-    proc = run_eval(out, "--limit", "3", wait=False)
+    # One episode in flight at a time, so exactly one file (the last) is cut short by the kill.
+    proc = run_eval(out, "--limit", "3", "--workers", "1", wait=False)
     mcap_dir = out / "mcap"
     deadline = time.monotonic() + 300
     # Kill while the second episode's file is being written (and after it holds at least one closed chunk).
