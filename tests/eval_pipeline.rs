@@ -94,34 +94,14 @@ fn oracle_in_flash_succeeds_on_every_builtin_episode() {
         .is_some());
 }
 
-#[test]
-fn go2_closed_loop_oracle_meets_the_success_and_fall_targets() {
-    let out = scratch("go2");
-    let summary = run(&config(
-        "go2",
-        ExecutionMode::ClosedLoop,
-        &builtin_episodes(),
-        &out,
-        None,
-    ));
-    let a = &summary.aggregate;
-    assert!(
-        a.vln_ce.sr.rate >= 0.95,
-        "Go2 SR {:?}; terminations {:?}",
-        a.vln_ce.sr,
-        a.terminations
-    );
-    assert!(a.fall_rate.rate <= 0.02, "Go2 FR {:?}", a.fall_rate);
-}
-
-#[test]
-#[ignore = "known failure (issue 4 open): SR 85 % but FR 15 % (episodes 6, 8, 18 fall of 20; target <= 10 %)"]
-fn h1_closed_loop_oracle_meets_the_success_and_fall_targets() {
-    let out = scratch("h1");
+/// The oracle walking closed-loop on every built-in episode (two pairs in parallel) reaches VLN-CE SR
+/// `min_sr` with a fall rate of at most `max_fr`.
+fn assert_oracle_targets(robot: &str, min_sr: f64, max_fr: f64) {
+    let out = scratch(robot);
     let summary = run(&EvalConfig {
         workers: 2,
         ..config(
-            "h1",
+            robot,
             ExecutionMode::ClosedLoop,
             &builtin_episodes(),
             &out,
@@ -130,12 +110,23 @@ fn h1_closed_loop_oracle_meets_the_success_and_fall_targets() {
     });
     let a = &summary.aggregate;
     assert!(
-        a.vln_ce.sr.rate >= 0.85,
-        "H1 SR {:?}; terminations {:?}",
+        a.vln_ce.sr.rate >= min_sr,
+        "{robot} SR {:?}; terminations {:?}",
         a.vln_ce.sr,
         a.terminations
     );
-    assert!(a.fall_rate.rate <= 0.10, "H1 FR {:?}", a.fall_rate);
+    assert!(a.fall_rate.rate <= max_fr, "{robot} FR {:?}", a.fall_rate);
+}
+
+#[test]
+fn go2_closed_loop_oracle_meets_the_success_and_fall_targets() {
+    assert_oracle_targets("go2", 0.95, 0.02);
+}
+
+#[test]
+#[ignore = "known failure (issue 4 open): SR 85 % but FR 15 % (episodes 6, 8, 18 fall of 20; target <= 10 %)"]
+fn h1_closed_loop_oracle_meets_the_success_and_fall_targets() {
+    assert_oracle_targets("h1", 0.85, 0.10);
 }
 
 #[test]

@@ -33,6 +33,9 @@ struct Scenario {
     /// If set, the command applies only for sim times in [start, end) and is zero otherwise [s].
     window: Option<(f64, f64)>,
     duration: f64,
+    /// Start `duration` (and the measured start pose) at the end of the controller's settle instead of at reset:
+    /// the settle holds the command at zero, so counting it would hide a fast gait.
+    from_settle: bool,
     event: Option<Event>,
 }
 
@@ -46,6 +49,7 @@ impl Scenario {
             },
             window: None,
             duration: EPISODE_S,
+            from_settle: false,
             event: None,
         }
     }
@@ -61,7 +65,7 @@ impl Scenario {
 /// What happened.
 #[derive(Debug)]
 struct Outcome {
-    /// Base xy at the start and the end (or at the fall) [m].
+    /// Base xy at the start (reset, or the end of the settle) and the end (or at the fall) [m].
     start: [f64; 2],
     end: [f64; 2],
     /// Sim time of the first fall [s].
@@ -75,10 +79,6 @@ struct Outcome {
     /// Sim time simulated per wall second.
     real_time_factor: f64,
     steps: u64,
-    /// Control period [s].
-    dt: f64,
-    /// The controller's settle after reset, before it follows commands [s].
-    settle_s: f64,
 }
 
 impl Outcome {
@@ -112,7 +112,12 @@ fn run(scenario: Scenario) -> Result<Outcome, Box<dyn std::error::Error>> {
     let mut controller = H1Dcm::new(config, &session.robot)?;
     let mut command = session.robot.new_command();
     let dt = session.control_dt();
-    let ticks = (scenario.duration / dt).round() as usize;
+    let settle_ticks = if scenario.from_settle {
+        (controller.settle_s() / dt).round() as usize
+    } else {
+        0
+    };
+    let ticks = settle_ticks + (scenario.duration / dt).round() as usize;
     controller.reset(session.state());
     let start_pos = session.state().base_pos();
     let mut outcome = Outcome {
@@ -124,13 +129,15 @@ fn run(scenario: Scenario) -> Result<Outcome, Box<dyn std::error::Error>> {
         controller_us: Vec::with_capacity(ticks),
         real_time_factor: 0.0,
         steps: 0,
-        dt,
-        settle_s: controller.settle_s(),
     };
     let mut event = scenario.event;
     let mut last_yaw = session.state().base_yaw();
     let wall = Instant::now();
-    for _ in 0..ticks {
+    for tick_index in 0..ticks {
+        if tick_index == settle_ticks {
+            let p = session.state().base_pos();
+            outcome.start = [p.x, p.y];
+        }
         let now = session.state().time;
         match event {
             Some(Event::Push { at, vx, vy }) if now >= at => {
@@ -186,28 +193,19 @@ fn run(scenario: Scenario) -> Result<Outcome, Box<dyn std::error::Error>> {
     Ok(outcome)
 }
 
-/// Walks `vx` for 10 s of commanded motion after the controller's settle (the first `settle_s` the command is
-/// held at zero while the pelvis lowers and stepping starts, so counting it would hide a fast gait), measuring from
-/// the pose at the end of the settle.
+/// Walks `vx` for 10 s of commanded motion, measured from the end of the controller's settle.
 fn assert_tracks(vx: f64) -> TestResult {
-    let settle_s = run(Scenario {
-        duration: 0.0,
-        ..Scenario::walk(0.0)
-    })?
-    .settle_s;
     let outcome = run(Scenario {
-        duration: settle_s + EPISODE_S,
+        from_settle: true,
         ..Scenario::walk(vx)
     })?;
     assert_eq!(outcome.fell_at, None, "fell walking at {vx} m/s");
-    let settle_ticks = (settle_s / outcome.dt).round() as usize;
-    let start = outcome.trajectory[settle_ticks - 1];
-    let walked = outcome.end[0] - start[0];
     let commanded = vx * EPISODE_S;
-    let error = (walked - commanded) / commanded;
+    let error = (outcome.forward() - commanded) / commanded;
     assert!(
         error.abs() <= 0.2,
-        "walked {walked:.3} m in 10 s after the settle for {commanded:.3} m commanded ({:+.1} %)",
+        "walked {:.3} m in 10 s after the settle for {commanded:.3} m commanded ({:+.1} %)",
+        outcome.forward(),
         100.0 * error
     );
     Ok(())
@@ -272,6 +270,7 @@ fn a_15_degree_yaw_rate_pulse_turns_15_plus_minus_3_degrees() -> TestResult {
         },
         window: Some((2.0, 2.5)),
         duration: 5.5,
+        from_settle: false,
         event: None,
     })?;
     assert_eq!(outcome.fell_at, None);

@@ -12,7 +12,8 @@ use gaitgap::noise::{NoiseConfig, PhysicalNoiseConfig, PhysicalParams};
 use gaitgap::rng::Rng;
 use gaitgap::robot::RobotConfig;
 use gaitgap::session::{Session, SessionOptions};
-use gaitgap::sweep::{run_sweep, Execution, SweepConfig, SweepEpisode, SweepRun};
+use gaitgap::sweep::{run_sweep, SweepConfig, SweepEpisode, SweepRun};
+use gaitgap::workers::WorkerPool;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gaitgap-sweep-{}-{name}", std::process::id()));
@@ -46,7 +47,7 @@ fn sweep(config: &SweepConfig, out: &Path, workers: usize) -> SweepRun {
         &common::paths(),
         config,
         out,
-        Execution::new(workers),
+        WorkerPool::new(workers),
         &mut |_| {},
     )
     .unwrap_or_else(|e| panic!("sweep: {e}"))

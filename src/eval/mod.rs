@@ -63,6 +63,24 @@ impl PolicyKind {
     }
 }
 
+impl PolicyKind {
+    /// A fresh policy of this kind for the episode at `index` of its file: the oracle on `planner`; the random
+    /// policy seeded by `seed` mixed with `index`, so an episode's actions do not depend on which episodes ran
+    /// before it (resumed, in parallel, or in another sweep cell).
+    pub fn build(self, planner: &GridPlanner, seed: u64, index: usize) -> Box<dyn Policy> {
+        match self {
+            PolicyKind::Oracle => {
+                Box::new(OraclePolicy::new(planner.clone(), OracleConfig::default()))
+            }
+            PolicyKind::Random => Box::new(RandomPolicy::new(
+                seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                0.02,
+            )),
+            PolicyKind::Forward => Box::new(ForwardPolicy),
+        }
+    }
+}
+
 /// What to evaluate.
 #[derive(Clone, Debug)]
 pub struct EvalConfig {
@@ -194,12 +212,6 @@ pub fn versions<'a>(mujoco_per_episode: impl Iterator<Item = &'a str>) -> serde_
     })
 }
 
-/// Seed of the random policy for the episode at `index` of the file: a run's seed mixed with the index, so an
-/// episode's actions do not depend on which episodes ran before it.
-pub fn random_policy_seed(seed: u64, index: usize) -> u64 {
-    seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-}
-
 /// Runs the evaluation, calling `on_progress` after each episode.
 pub fn evaluate(
     paths: &ProjectPaths,
@@ -221,7 +233,7 @@ pub fn evaluate(
     if let Some(limit) = config.limit {
         episodes.truncate(limit);
     }
-    let episodes_total = episodes.len();
+    let total = episodes.len();
     let run_config = RunConfig {
         robot: config.robot.clone(),
         exec: config.mode.as_str().to_string(),
@@ -307,7 +319,6 @@ pub fn evaluate(
     let wait = (pool.workers > 1).then_some(crate::bridge::WaitStrategy::Futex);
     let started = Instant::now();
     let (mut run_now, mut sim_total) = (0usize, 0.0f64);
-    let total = episodes_total;
     on_progress(&Progress {
         done: resumed,
         total,
@@ -343,28 +354,14 @@ pub fn evaluate(
         }
     }
     let run_job = |(index, episode, scene, planner): (usize, &Episode, PathBuf, GridPlanner)| {
-        let mut oracle;
-        let mut random;
-        let mut forward = ForwardPolicy;
-        let policy: &mut dyn Policy = match config.policy {
-            PolicyKind::Oracle => {
-                oracle = OraclePolicy::new(planner.clone(), OracleConfig::default());
-                &mut oracle
-            }
-            PolicyKind::Random => {
-                // Seeded per (seed, episode index): the same whatever ran before, resumed or in parallel.
-                random = RandomPolicy::new(random_policy_seed(config.seed, index), 0.02);
-                &mut random
-            }
-            PolicyKind::Forward => &mut forward,
-        };
+        let mut policy = config.policy.build(&planner, config.seed, index);
         run_episode(
             EpisodeSetup {
                 paths,
                 robot: &config.robot,
                 mode: config.mode,
                 scene: &scene,
-                policy,
+                policy: policy.as_mut(),
                 geodesic: &planner,
                 metrics: &config.metrics,
                 max_actions: config.max_actions,

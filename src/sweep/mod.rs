@@ -15,7 +15,7 @@ pub use config::{
 pub use grid::{cell_id, cells, Cell};
 pub use plot::PlotError;
 pub use results::{cells_csv, CellSummary, SweepDir, SweepEpisode};
-pub use runner::{run_sweep, Execution, SweepProgress, SweepRun};
+pub use runner::{run_sweep, SweepProgress, SweepRun};
 
 /// A sweep that cannot start, cannot save or was interrupted (per-episode failures are `error` episodes instead).
 #[derive(Debug, thiserror::Error)]

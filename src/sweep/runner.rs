@@ -19,15 +19,14 @@ use crate::bridge::WaitStrategy;
 use crate::episodes::{self, Episode};
 use crate::eval::{
     check_feasible, error_episode, resolve_scene, run_episode, EpisodeSetup, FinishedEpisode,
-    PolicyKind,
 };
 use crate::metrics::MetricsConfig;
 use crate::nav::{grid_for_scene, GridPlanner, NavConfig};
 use crate::noise::EpisodeNoise;
 use crate::paths::ProjectPaths;
-use crate::policy::{ForwardPolicy, OracleConfig, OraclePolicy, Policy, RandomPolicy};
 use crate::robot::RobotConfig;
 use crate::safety::TerminationReason;
+use crate::workers::WorkerPool;
 
 /// Progress after each recorded episode.
 #[derive(Clone, Debug)]
@@ -70,9 +69,6 @@ pub struct SweepRun {
     /// Plots written.
     pub plots: Vec<PathBuf>,
 }
-
-/// How to run a sweep (none of it changes a result): the shared worker pool.
-pub type Execution = crate::workers::WorkerPool;
 
 /// One run to do.
 #[derive(Clone, Copy, Debug)]
@@ -131,28 +127,14 @@ impl Plan<'_> {
             Ok(noise) => noise,
             Err(e) => return error_episode(episode, e.to_string()),
         };
-        let mut oracle;
-        let mut random;
-        let mut forward = ForwardPolicy;
-        let policy: &mut dyn Policy = match self.config.policy {
-            PolicyKind::Oracle => {
-                oracle = OraclePolicy::new(planner.clone(), OracleConfig::default());
-                &mut oracle
-            }
-            PolicyKind::Random => {
-                // Seeded per (seed, episode), so it does not depend on which episodes a worker ran before.
-                random = RandomPolicy::new(crate::eval::random_policy_seed(job.seed, *index), 0.02);
-                &mut random
-            }
-            PolicyKind::Forward => &mut forward,
-        };
+        let mut policy = self.config.policy.build(planner, job.seed, *index);
         run_episode(
             EpisodeSetup {
                 paths: self.paths,
                 robot: &cell.robot,
                 mode: self.config.exec,
                 scene,
-                policy,
+                policy: policy.as_mut(),
                 geodesic: planner,
                 metrics: &self.metrics,
                 max_actions: self.config.max_actions,
@@ -200,7 +182,7 @@ pub fn run_sweep(
     paths: &ProjectPaths,
     config: &SweepConfig,
     out: &Path,
-    execution: Execution,
+    execution: WorkerPool,
     on_progress: &mut dyn FnMut(&SweepProgress),
 ) -> Result<SweepRun, SweepError> {
     config.validate()?;

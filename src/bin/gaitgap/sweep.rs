@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 
 use gaitgap::paths::ProjectPaths;
-use gaitgap::sweep::{run_sweep, Execution, SweepConfig, SweepProgress, SweepRun};
+use gaitgap::sweep::{run_sweep, SweepConfig, SweepProgress, SweepRun};
+use gaitgap::workers::WorkerPool;
 
 use crate::walk::ExecArg;
 
@@ -164,15 +165,12 @@ pub fn print_table(run: &SweepRun) {
 pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
     let config = config_of(args)?;
     let paths = ProjectPaths::discover();
-    let workers = args.workers.unwrap_or_else(default_workers);
-    if workers == 0 {
-        anyhow::bail!("--workers must be at least 1");
-    }
+    let workers = crate::eval::workers_arg(args.workers)?;
     let result = run_sweep(
         &paths,
         &config,
         &args.out,
-        Execution {
+        WorkerPool {
             workers,
             pin_cores: !args.no_pin,
         },
@@ -253,7 +251,7 @@ pub fn bench(args: &SweepBenchArgs) -> anyhow::Result<()> {
         for (i, &workers) in args.workers.iter().enumerate() {
             let out = scratch.join(format!("round{round}-workers{workers}"));
             let _ = std::fs::remove_dir_all(&out);
-            let execution = Execution {
+            let execution = WorkerPool {
                 workers: workers.max(1),
                 pin_cores: !args.no_pin,
             };

@@ -15,9 +15,9 @@
 //! Each tick: the ramped command integrates the walking heading; the swing foot heads for the foothold of
 //! [`FootholdRule`]; the stance foot stays fixed in the world with its touchdown yaw; the legs are solved by
 //! [`LegGeometry::inverse`] in a level pelvis frame at the measured pelvis xy, the walking heading and fixed height;
-//! torques are `kp (q* − q) − kd q̇ + bias − Jᵀ(0, 0, M g)` (hip roll with its own, stiffer gains: it alone
-//! holds the pelvis level over the stance foot) (the last on stance legs only, with the force taken
-//! `stance_load_ahead` ahead of the ankle, default at the ankle), applied by the sim. Footholds keep at least
+//! torques are `kp (q* − q) − kd q̇ + bias − Jᵀ(0, 0, M g)` (the last on stance legs only, with the force taken
+//! `stance_load_ahead` ahead of the ankle, default at the ankle), applied by the sim; the hip roll has its own,
+//! stiffer gains, because it alone holds the pelvis level over the stance foot (the ankle cannot roll). Footholds keep at least
 //! `min_step_width` laterally from the stance ankle so the feet never cross.
 //! `update` does not allocate.
 
