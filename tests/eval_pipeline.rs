@@ -124,7 +124,6 @@ fn go2_closed_loop_oracle_meets_the_success_and_fall_targets() {
 }
 
 #[test]
-#[ignore = "known failure (issue 4 open): SR 85 % but FR 15 % (episodes 6, 8, 18 fall of 20; target <= 10 %)"]
 fn h1_closed_loop_oracle_meets_the_success_and_fall_targets() {
     assert_oracle_targets("h1", 0.85, 0.10);
 }

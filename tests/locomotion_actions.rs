@@ -114,8 +114,6 @@ fn h1_40_forward_then_24_left_without_falling() {
 }
 
 #[test]
-#[ignore = "known failure (issue 3 open): pressed against the wall the H1 slides sideways (0.29 m in 15 s with \
-            step_length_scale 0.7; 0.198 m per 12.5 s window, just stuck, at 1.0), so it is not stuck"]
 fn h1_walking_into_a_wall_is_stuck_not_fallen() {
     walking_into_a_wall_is_stuck("h1");
 }

@@ -65,8 +65,10 @@ pub struct FootholdRule {
     pub step_width: f64,
     /// Centre-of-pressure reference point ahead of the ankle, along the foot [m].
     pub cop_offset: f64,
-    /// Raibert trim: foothold shift per unit velocity error [s].
+    /// Raibert trim: foothold shift per unit velocity error along the heading [s].
     pub raibert_gain: f64,
+    /// Raibert trim across the heading [s].
+    pub lateral_raibert_gain: f64,
     /// Integral trim: foothold shift per metre of accumulated drift ∫(v − v*) dt [m/m].
     pub integral_gain: f64,
     /// Step vector fed forward for a commanded velocity v, as a fraction of v·T [1].
@@ -111,8 +113,11 @@ impl FootholdRule {
             self.step_width,
             input.swing_sign,
         );
-        let trim =
-            (input.com_vel - input.vel_cmd) * self.raibert_gain + input.drift * self.integral_gain;
+        let velocity_error = input.com_vel - input.vel_cmd;
+        let trim = Vector2::new(
+            velocity_error.x * self.raibert_gain,
+            velocity_error.y * self.lateral_raibert_gain,
+        ) + input.drift * self.integral_gain;
         let cop_target = dcm_at_touchdown + world_from_heading * (trim - offset);
         cop_target - world_from_heading * Vector2::new(self.cop_offset, 0.0)
     }
@@ -160,6 +165,7 @@ mod tests {
             step_width: 0.22,
             cop_offset: 0.028,
             raibert_gain: 0.0,
+            lateral_raibert_gain: 0.0,
             integral_gain: 0.0,
             step_length_scale: 1.0,
         };
@@ -199,6 +205,7 @@ mod tests {
             step_width: 0.22,
             cop_offset: 0.028,
             raibert_gain: 0.1,
+            lateral_raibert_gain: 0.2,
             integral_gain: 0.3,
             step_length_scale: 1.0,
         };
@@ -216,10 +223,20 @@ mod tests {
             com_vel: Vector2::new(0.5, 0.0),
             ..base
         };
-        // Heading 90°: a forward velocity error in the heading frame moves the foot along world +y.
+        let sideways = FootholdInput {
+            com_vel: Vector2::new(0.0, 0.5),
+            ..base
+        };
+        // Heading 90°: a forward velocity error in the heading frame moves the foot along world +y, a leftward
+        // one along world −x, each by its own gain.
         assert_relative_eq!(
             rule.foothold(&faster) - rule.foothold(&base),
             Vector2::new(0.0, 0.05),
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            rule.foothold(&sideways) - rule.foothold(&base),
+            Vector2::new(-0.1, 0.0),
             epsilon = 1e-12
         );
     }

@@ -38,10 +38,13 @@ pub struct H1DcmConfig {
     pub pelvis_height: f64,
     /// Ankle axis above the sole, used to measure the COM height above the ground for ω [m] (default: 0.07).
     pub ankle_height: f64,
-    /// Centre-of-pressure reference ahead of the ankle; trims the sagittal COM bias [m] (default: 0.035).
+    /// Centre-of-pressure reference ahead of the ankle; trims the sagittal COM bias [m] (default: 0.030).
     pub cop_offset: f64,
-    /// Raibert trim: foothold shift per unit of COM-velocity error [s] (default: 0.1).
+    /// Raibert trim: foothold shift per unit of COM-velocity error along the walking heading [s] (default: 0.1).
     pub raibert_gain: f64,
+    /// Raibert trim across the heading [s] (default: 0.15). Damps the lateral rebound after a capture step: at 0.1
+    /// a 0.4 m/s side push was caught by a full-reach step and then overshot into a fall towards the other side.
+    pub lateral_raibert_gain: f64,
     /// Integral trim: foothold shift per metre of accumulated drift ∫(v − v*) dt; removes the steady velocity
     /// bias of the CoP model [m/m] (default: 0.0, off: its lateral part destabilises push recovery).
     pub integral_gain: f64,
@@ -110,8 +113,9 @@ impl Default for H1DcmConfig {
             step_height: 0.07,
             pelvis_height: 0.885,
             ankle_height: 0.07,
-            cop_offset: 0.035,
+            cop_offset: 0.030,
             raibert_gain: 0.1,
+            lateral_raibert_gain: 0.15,
             integral_gain: 0.0,
             step_length_scale: 0.7,
             max_drift: 0.3,
@@ -175,9 +179,10 @@ impl H1DcmConfig {
                 });
             }
         }
-        let non_negative: [(&'static str, f64); 9] = [
+        let non_negative: [(&'static str, f64); 10] = [
             ("step_height", self.step_height),
             ("raibert_gain", self.raibert_gain),
+            ("lateral_raibert_gain", self.lateral_raibert_gain),
             ("integral_gain", self.integral_gain),
             ("max_drift", self.max_drift),
             ("min_step_width", self.min_step_width),

@@ -141,6 +141,17 @@ impl LegGeometry {
             + Rotation3::from_axis_angle(&Vector3::z_axis(), angles.hip_yaw) * below_yaw
     }
 
+    /// Orientation of the sole frame (x toe-wards, z up when level) in the pelvis frame for the given joint angles:
+    /// hip yaw about z, hip roll about x, then the three parallel pitch joints about y.
+    pub fn sole_in_pelvis(angles: &LegAngles) -> Rotation3<f64> {
+        Rotation3::from_axis_angle(&Vector3::z_axis(), angles.hip_yaw)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), angles.hip_roll)
+            * Rotation3::from_axis_angle(
+                &Vector3::y_axis(),
+                angles.hip_pitch + angles.knee + angles.ankle,
+            )
+    }
+
     /// Joint angles that put the ankle at `ankle_in_pelvis` [m] with hip yaw `hip_yaw` [rad] and the sole level in
     /// pitch. Out-of-reach targets give the nearest stretched (or folded) leg.
     pub fn inverse(&self, side: Side, ankle_in_pelvis: &Vector3<f64>, hip_yaw: f64) -> LegAngles {
@@ -173,6 +184,35 @@ impl LegGeometry {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// The pitch joints tip the toe without turning it; roll and pitch together turn it by the expected amount.
+    #[test]
+    fn sole_yaw_comes_from_hip_yaw_and_the_roll_pitch_coupling() {
+        let yaw_of = |angles: &LegAngles| {
+            let toe = LegGeometry::sole_in_pelvis(angles) * Vector3::x();
+            toe.y.atan2(toe.x)
+        };
+        let pitched = LegAngles {
+            hip_yaw: 0.3,
+            hip_pitch: -0.5,
+            knee: 0.9,
+            ankle: -0.2,
+            ..LegAngles::default()
+        };
+        assert_relative_eq!(yaw_of(&pitched), 0.3, epsilon = 1e-12);
+        // Roll r then pitch p about the rolled y axis: the toe is (cos p, sin r sin p, −cos r sin p).
+        let (r, p) = (0.2f64, 0.4f64);
+        let rolled = LegAngles {
+            hip_roll: r,
+            hip_pitch: p,
+            ..LegAngles::default()
+        };
+        assert_relative_eq!(
+            yaw_of(&rolled),
+            (r.sin() * p.sin()).atan2(p.cos()),
+            epsilon = 1e-12
+        );
+    }
 
     #[test]
     fn ik_round_trips_fk_over_reachable_grid_both_legs_with_yaw() {

@@ -14,7 +14,8 @@
 //!
 //! Each tick: the ramped command integrates the walking heading; the swing foot heads for the foothold of
 //! [`FootholdRule`]; the stance foot stays fixed in the world with its touchdown yaw; the legs are solved by
-//! [`LegGeometry::inverse`] in a level pelvis frame at the measured pelvis xy, the walking heading and fixed height;
+//! [`LegGeometry::inverse`] in a level pelvis frame at the measured pelvis xy and yaw and a fixed height, the hip
+//! yaw turning each foot to its yaw relative to the walking heading (feet store their measured yaw at touchdown);
 //! torques are `kp (q* − q) − kd q̇ + bias − Jᵀ(0, 0, M g)` (the last on stance legs only, with the force taken
 //! `stance_load_ahead` ahead of the ankle, default at the ankle), applied by the sim; the hip roll has its own,
 //! stiffer gains, because it alone holds the pelvis level over the stance foot (the ankle cannot roll). Footholds keep at least
@@ -43,6 +44,9 @@ use crate::robot::{JointCommand, Robot, RobotState};
 
 /// Positions of the pitch joints (hip pitch, knee, ankle) in [`LegAngles::JOINTS`].
 const PITCH_JOINTS: [usize; 3] = [2, 3, 4];
+
+/// Position of the hip yaw joint in [`LegAngles::JOINTS`].
+const HIP_YAW: usize = 0;
 
 /// Position of the hip roll joint in [`LegAngles::JOINTS`].
 const HIP_ROLL: usize = 1;
@@ -170,6 +174,7 @@ impl H1Dcm {
             step_width: config.step_width,
             cop_offset: config.cop_offset,
             raibert_gain: config.raibert_gain,
+            lateral_raibert_gain: config.lateral_raibert_gain,
             integral_gain: config.integral_gain,
             step_length_scale: config.step_length_scale,
         };
@@ -261,19 +266,43 @@ impl H1Dcm {
         self.touchdown_yaw = self.heading;
     }
 
-    /// Support switch: the swing foot lands where it is measured, never below the old stance ankle.
+    /// Support switch: the swing foot lands where it is measured, never below the old stance ankle, and with the
+    /// yaw it is measured to have; the old stance foot lifts off from its measured yaw.
+    ///
+    /// Measured, not planned, yaws: a foot lands turned by whatever yaw error the pelvis had at touchdown, and a
+    /// stance foot can twist on the ground. With the planned yaw stored, the stance hip yaw held the pelvis off
+    /// the walking heading by that error for the whole step, the errors carried from step to step and, in the
+    /// oracle's F/L/R episodes, grew into 10–30° per step of stance-foot spin and falls (robots/h1/NOTES-dcm.md).
     fn switch_support(&mut self, state: &RobotState) {
         let landed = self.stance.other();
         let old_stance = self.stance;
         let mut touchdown = state.feet[landed.index()].pos_in_world;
         touchdown.z = touchdown.z.min(self.feet[old_stance.index()].z);
         self.feet[landed.index()] = touchdown;
-        self.foot_yaw[landed.index()] = self.touchdown_yaw;
+        self.foot_yaw[landed.index()] = self.measured_foot_yaw(state, landed, self.touchdown_yaw);
         self.stance = landed;
         self.step_elapsed = 0.0;
         self.swing.lift_off = state.feet[old_stance.index()].pos_in_world;
-        self.swing.lift_off_yaw = self.foot_yaw[old_stance.index()];
+        self.swing.lift_off_yaw =
+            self.measured_foot_yaw(state, old_stance, self.foot_yaw[old_stance.index()]);
         self.steps += 1;
+    }
+
+    /// Yaw of `side`'s sole in the world from the measured pelvis orientation and leg joints [rad], unwrapped to
+    /// within π of `near` (footholds and the swing blend use unwrapped yaws).
+    fn measured_foot_yaw(&self, state: &RobotState, side: Side, near: f64) -> f64 {
+        let leg = &self.legs[side.index()];
+        let q = |k: usize| state.q[leg.index[k]];
+        let angles = LegAngles {
+            hip_yaw: q(HIP_YAW),
+            hip_roll: q(HIP_ROLL),
+            hip_pitch: q(PITCH_JOINTS[0]),
+            knee: q(PITCH_JOINTS[1]),
+            ankle: q(PITCH_JOINTS[2]),
+        };
+        let toe =
+            state.world_from_base.rotation * (LegGeometry::sole_in_pelvis(&angles) * Vector3::x());
+        near + wrap_angle(toe.y.atan2(toe.x) - near)
     }
 
     /// One stepping tick: returns the ankle targets, foot yaws and pelvis target in the world.
@@ -337,7 +366,13 @@ impl H1Dcm {
         (feet, yaws, pelvis)
     }
 
-    /// Writes one leg's joint command for `target`, with the pelvis at `pelvis` (world) level at the heading.
+    /// Writes one leg's joint command for `target`, with the pelvis at `pelvis` (world), level, at its measured
+    /// yaw; the hip yaw turns the foot to `target.foot_yaw` relative to the walking heading.
+    ///
+    /// Ankle positions are taken in the measured-yaw frame so each foot goes where it is planned in the world
+    /// whatever the pelvis yaw error: in the heading frame, a pelvis 10° off the heading dragged the stance foot
+    /// sideways on the ground (~3 cm per 0.2 m of ankle offset) and twisted it. The hip yaw alone turns the pelvis
+    /// towards the heading.
     fn command_leg(
         &self,
         side: Side,
@@ -346,7 +381,7 @@ impl H1Dcm {
         state: &RobotState,
         out: &mut JointCommand,
     ) {
-        let pelvis_from_world = Rotation3::from_axis_angle(&Vector3::z_axis(), -self.heading);
+        let pelvis_from_world = Rotation3::from_axis_angle(&Vector3::z_axis(), -state.base_yaw());
         let ankle_in_pelvis = pelvis_from_world * (target.ankle_in_world - pelvis);
         let hip_yaw = wrap_angle(target.foot_yaw - self.heading)
             .clamp(-self.config.max_hip_yaw, self.config.max_hip_yaw);
