@@ -61,9 +61,7 @@ impl PolicyKind {
             PolicyKind::Forward => "forward",
         }
     }
-}
 
-impl PolicyKind {
     /// A fresh policy of this kind for the episode at `index` of its file: the oracle on `planner`; the random
     /// policy seeded by `seed` mixed with `index`, so an episode's actions do not depend on which episodes ran
     /// before it (resumed, in parallel, or in another sweep cell).

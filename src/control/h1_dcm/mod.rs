@@ -366,8 +366,9 @@ impl H1Dcm {
         (feet, yaws, pelvis)
     }
 
-    /// Writes one leg's joint command for `target`, with the pelvis at `pelvis` (world), level, at its measured
-    /// yaw; the hip yaw turns the foot to `target.foot_yaw` relative to the walking heading.
+    /// Writes one leg's joint command for `target`, with the pelvis at `pelvis` (world), level, turned by
+    /// `pelvis_from_world` (its measured yaw); the hip yaw turns the foot to `target.foot_yaw` relative to the
+    /// walking heading.
     ///
     /// Ankle positions are taken in the measured-yaw frame so each foot goes where it is planned in the world
     /// whatever the pelvis yaw error: in the heading frame, a pelvis 10° off the heading dragged the stance foot
@@ -378,10 +379,10 @@ impl H1Dcm {
         side: Side,
         target: &LegTarget,
         pelvis: &Vector3<f64>,
+        pelvis_from_world: &Rotation3<f64>,
         state: &RobotState,
         out: &mut JointCommand,
     ) {
-        let pelvis_from_world = Rotation3::from_axis_angle(&Vector3::z_axis(), -state.base_yaw());
         let ankle_in_pelvis = pelvis_from_world * (target.ankle_in_world - pelvis);
         let hip_yaw = wrap_angle(target.foot_yaw - self.heading)
             .clamp(-self.config.max_hip_yaw, self.config.max_hip_yaw);
@@ -540,6 +541,7 @@ impl Locomotion for H1Dcm {
                 )
             }
         };
+        let pelvis_from_world = Rotation3::from_axis_angle(&Vector3::z_axis(), -state.base_yaw());
         for side in Side::BOTH {
             let i = side.index();
             let target = LegTarget {
@@ -548,7 +550,7 @@ impl Locomotion for H1Dcm {
                 support_share: shares[i],
                 load_ahead: load_ahead[i],
             };
-            self.command_leg(side, &target, &pelvis, state, out);
+            self.command_leg(side, &target, &pelvis, &pelvis_from_world, state, out);
         }
         for &(j, joint) in &self.upper_body {
             out.q_target[j] = joint.q;
