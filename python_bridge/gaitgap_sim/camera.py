@@ -3,6 +3,10 @@
 Rendered only when a command carries the RENDER flag (a logged frame or a policy step), never every physics step.
 Cheap settings by default: shadows, reflections, skybox and multisampling off (about 5 ms instead of 35 ms a frame
 with Mesa's software renderer; docs/logging.md, "Camera").
+
+One frame is one render: colour and depth are read from the same pass. `mujoco.Renderer` renders twice for RGB-D
+(its depth mode redraws with segmentation colours); with reflections and the skybox off the two passes write the same
+depth buffer, so one pass gives bit-identical depth at about 60 % of the time (tests/python/test_camera.py).
 """
 
 from __future__ import annotations
@@ -26,6 +30,19 @@ class CameraError(RuntimeError):
 def gl_backend() -> str:
     """The OpenGL backend MuJoCo will use (the `MUJOCO_GL` the sim was started with)."""
     return os.environ.get("MUJOCO_GL", "")
+
+
+def _reverse_z_coefficients(model: mujoco.MjModel) -> tuple[float, float]:
+    """(c, d) with metres = d / (buffer + c) for MuJoCo's reversed-Z perspective depth buffer.
+
+    The same float32 arithmetic as `mujoco.Renderer`'s depth mode (which mirrors glFrustum), so depth is bit-identical.
+    """
+    extent = model.stat.extent
+    zfar = np.float32(model.vis.map.zfar * extent)
+    znear = np.float32(model.vis.map.znear * extent)
+    c = -(zfar + znear) / (zfar - znear)
+    d = -(np.float32(2) * zfar * znear) / (zfar - znear)
+    return np.float32(-0.5) * c - np.float32(0.5), np.float32(-0.5) * d
 
 
 class EgoCamera:
@@ -62,15 +79,21 @@ class EgoCamera:
             flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
         self.rgb_out = rgb_out
         self.depth_out = depth_out
+        self._rgb_gl = np.empty_like(rgb_out)
+        self._depth_gl = np.empty(depth_out.shape, dtype=np.float32)
+        self._depth_c, self._depth_d = _reverse_z_coefficients(model)
 
     def render(self, data: mujoco.MjData) -> None:
-        """RGB then metric depth [m] of the current kinematics (call after mj_step1 / mj_forward)."""
+        """RGB and metric depth [m] of the current kinematics from one pass (call after mj_step1 / mj_forward)."""
         renderer = self.renderer
         renderer.update_scene(data, camera=self.camera_id)
-        renderer.render(out=self.rgb_out)
-        renderer.enable_depth_rendering()
-        renderer.render(out=self.depth_out)
-        renderer.disable_depth_rendering()
+        # The renderer's own context, scene and viewport: the documented way to read colour and depth at once.
+        context, viewport = renderer._mjr_context, renderer._rect  # noqa: SLF001
+        mujoco.mjr_render(viewport, renderer._scene, context)  # noqa: SLF001
+        mujoco.mjr_readPixels(self._rgb_gl, self._depth_gl, viewport, context)
+        # OpenGL rows run bottom-up.
+        np.copyto(self.rgb_out, self._rgb_gl[::-1])
+        self.depth_out[:] = (self._depth_d / (self._depth_gl[::-1].astype(np.float64) + self._depth_c)).astype(np.float32)
 
     def close(self) -> None:
         self.renderer.close()

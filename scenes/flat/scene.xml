@@ -23,7 +23,7 @@
   <worldbody>
     <light name="sun" pos="0 0 3.5" dir="0 0 -1" directional="true"/>
     <light name="fill" pos="2 -2 3" dir="-0.5 0.5 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
-    <!-- size z = grid spacing for rendering; the plane itself is infinite. friction 1.0 (sliding). -->
-    <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="1.0 0.005 0.0001"/>
+    <!-- drawn as a 100 m square with a 2 m grid (an infinite plane costs software GL twice the frame time); collisions treat every plane as infinite. friction 1.0 (sliding). -->
+    <geom name="floor" type="plane" size="50 50 2" material="floor" friction="1.0 0.005 0.0001"/>
   </worldbody>
 </mujoco>

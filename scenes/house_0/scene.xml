@@ -48,8 +48,8 @@
     <light name="sun" pos="-4.255 1.67 6" dir="0 0 -1" directional="true"/>
     <light name="fill" pos="-2.255 -0.33 3" dir="-0.5 0.5 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
     <camera name="overhead" pos="-4.255 1.67 19.6517" xyaxes="1 0 0 0 1 0"/>
-    <!-- size z = grid spacing for rendering; the plane itself is infinite. friction 1.0 (sliding). -->
-    <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="1.0 0.005 0.0001"/>
+    <!-- drawn as a 100 m square with a 2 m grid (an infinite plane costs software GL twice the frame time); collisions treat every plane as infinite. friction 1.0 (sliding). -->
+    <geom name="floor" type="plane" size="50 50 2" material="floor" friction="1.0 0.005 0.0001"/>
     <!-- walls: 0.1 m thick, 2.5 m high, doorways cut out -->
     <geom name="wall_1" type="box" pos="-4.255 -3.23 1.25" size="7.4 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>
     <geom name="wall_2" type="box" pos="-4.255 6.57 1.25" size="7.4 0.05 1.25" material="wall" friction="1.0 0.005 0.0001"/>

@@ -24,7 +24,7 @@
   <worldbody>
     <light name="sun" pos="0 0 3.5" dir="0 0 -1" directional="true"/>
     <light name="fill" pos="2 -2 3" dir="-0.5 0.5 -1" diffuse="0.3 0.3 0.3" castshadow="false"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="1.0 0.005 0.0001"/>
+    <geom name="floor" type="plane" size="50 50 2" material="floor" friction="1.0 0.005 0.0001"/>
     <!-- Near face at x = 1.0 m: centre 1.05, half-thickness 0.05. -->
     <geom name="wall" type="box" pos="1.05 0 0.75" size="0.05 2 0.75" material="wall" friction="1.0 0.005 0.0001"/>
   </worldbody>

@@ -25,6 +25,10 @@ pub const CAMERA_FOVY_DEG: f64 = 45.0;
 pub const OVERHEAD_MARGIN: f64 = 1.1;
 /// Friction of walls, floor, thresholds and obstacles (sliding, torsional, rolling), as written.
 const SOLID_FRICTION: &str = "1.0 0.005 0.0001";
+/// The floor plane's size: half-sizes x, y and grid spacing [m]. Only drawing reads it (every plane collides as an
+/// infinite one); Mesa's software renderer draws a finite 100 m square with a 2 m grid in half the time of an
+/// infinite plane (5 ms against 12 ms a 224x224 frame of a house, docs/logging.md "Camera").
+const FLOOR_SIZE: &str = "50 50 2";
 
 /// Formats a length or angle with at most four decimals.
 pub fn num(x: f64) -> String {
@@ -220,13 +224,13 @@ fn floor_box(
 
 fn write_floor_and_walls(xml: &mut XmlWriter, plan: &ScenePlan) -> Result<(), XmlError> {
     xml.comment(
-        "size z = grid spacing for rendering; the plane itself is infinite. friction 1.0 (sliding).",
+        "drawn as a 100 m square with a 2 m grid (an infinite plane costs software GL twice the frame time); collisions treat every plane as infinite. friction 1.0 (sliding).",
     )?;
     xml.empty(
         &Element::new("geom")
             .attr("name", "floor")
             .attr("type", "plane")
-            .attr("size", "0 0 0.05")
+            .attr("size", FLOOR_SIZE)
             .attr("material", "floor")
             .attr("friction", SOLID_FRICTION),
     )?;
