@@ -4,11 +4,16 @@
 /// Depth PNG scale [units per metre].
 pub const DEPTH_PNG_UNITS_PER_M: f32 = 10_000.0;
 
-/// `rgb` (H×W×3, row-major) as a baseline JPEG at `quality` (1–100).
+/// `rgb` (H×W×3, row-major) as a baseline JPEG at `quality` (1–100), chroma subsampled 4:2:0.
+///
+/// 4:2:0 is what PIL's `Image.save(..., "JPEG")` and OpenCV's `imencode` write by default, so the servers see the
+/// JPEGs their own Python clients send; it also encodes in about 60 % of the time of 4:4:4.
 pub fn jpeg(rgb: &[u8], width: u32, height: u32, quality: u8) -> Result<Vec<u8>, String> {
     let (w, h) = (dims(width)?, dims(height)?);
     let mut out = Vec::with_capacity(rgb.len() / 8);
-    jpeg_encoder::Encoder::new(&mut out, quality)
+    let mut encoder = jpeg_encoder::Encoder::new(&mut out, quality);
+    encoder.set_sampling_factor(jpeg_encoder::SamplingFactor::F_2_2);
+    encoder
         .encode(rgb, w, h, jpeg_encoder::ColorType::Rgb)
         .map_err(|e| e.to_string())?;
     Ok(out)

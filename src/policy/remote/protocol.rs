@@ -43,7 +43,7 @@ impl RemoteProtocol {
     }
 
     /// The reply's key holding the action codes.
-    fn action_key(self) -> &'static str {
+    pub fn action_key(self) -> &'static str {
         match self {
             RemoteProtocol::Streamvln => "action",
             RemoteProtocol::Internvla => "discrete_action",
