@@ -79,6 +79,27 @@ impl SessionOptions {
     }
 }
 
+/// What a sim is launched with, apart from the start pose: two sessions with the same key run the same model the
+/// same way, so one can be reset for the other's episode. None for a launch with physical noise (its model is drawn
+/// per episode, and bumps are placed around the start).
+fn reuse_key(options: &SessionOptions) -> Option<String> {
+    if options.physical.is_some() {
+        return None;
+    }
+    let (wait, spin_budget_us) = wait_name(options.wait);
+    serde_json::to_string(&(
+        &options.robot,
+        &options.scene,
+        options.decimation,
+        wait,
+        spin_budget_us,
+        options.sim_cpu,
+        options.echo_sim_stderr,
+        &options.camera,
+    ))
+    .ok()
+}
+
 /// The launch request the sim reads from the segment.
 #[derive(Serialize)]
 struct LaunchRequest<'a> {
@@ -111,6 +132,8 @@ pub struct Session {
     state: RobotState,
     decimation: u32,
     camera: Option<(CameraConfig, CameraMount)>,
+    /// [`reuse_key`] of the launch (None: never reused).
+    reuse_key: Option<String>,
 }
 
 impl Session {
@@ -181,7 +204,14 @@ impl Session {
             state,
             decimation: options.decimation,
             camera,
+            reuse_key: reuse_key(options),
         })
+    }
+
+    /// Whether this sim can run an episode launched with `options` after [`reset_episode`](Self::reset_episode):
+    /// the same robot, scene, camera, decimation, waits and CPU, and no physical noise on either.
+    pub fn runs(&self, options: &SessionOptions) -> bool {
+        self.reuse_key.is_some() && self.reuse_key == reuse_key(options)
     }
 
     /// The latest robot state.
@@ -278,6 +308,29 @@ impl Session {
         sim_command.header.base_pose = pose;
         sim_command.header.decimation = 0;
         self.robot.write_command(command, sim_command);
+        let sim_state = self.link.step()?;
+        self.robot.observe(sim_state, &mut self.state);
+        Ok(&self.state)
+    }
+
+    /// Starts a new episode on this sim, with the base at `base_xy_yaw` (x [m], y [m], heading [rad]): the sim
+    /// resets to exactly what a fresh sim of the same launch has (sim time 0, the home pose, launch friction and
+    /// gains), without stepping. Saves the start-up (a new process, the scene compile and the renderer) when a
+    /// worker runs several episodes of one scene; tests/sim_reuse.rs shows the episodes are bit-identical.
+    pub fn reset_episode(&mut self, base_xy_yaw: [f64; 3]) -> Result<&RobotState, SessionError> {
+        let [x, y, yaw] = base_xy_yaw;
+        if !(x.is_finite() && y.is_finite() && yaw.is_finite()) {
+            return Err(SessionError::Invalid(format!(
+                "episode start must be finite, got x {x}, y {y}, heading {yaw}"
+            )));
+        }
+        let command = self.robot.new_command();
+        let sim_command = self.link.command_mut();
+        // Requests left from the last episode (a push due on a tick that never came) do not carry over.
+        sim_command.header.flags = command_flags::RESET_EPISODE;
+        sim_command.header.base_pose = [x, y, yaw, 0.0, 0.0, 0.0, 0.0];
+        sim_command.header.decimation = 0;
+        self.robot.write_command(&command, sim_command);
         let sim_state = self.link.step()?;
         self.robot.observe(sim_state, &mut self.state);
         Ok(&self.state)

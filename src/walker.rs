@@ -130,6 +130,8 @@ pub struct Walker {
     /// A collision moved the last flash teleport off the executor's goal: the goal follows the base at the action's
     /// end.
     flash_goal_moved: bool,
+    /// The walker runs on a sim reset from an earlier episode (not one started for it).
+    sim_reused: bool,
 }
 
 impl std::fmt::Debug for Walker {
@@ -145,6 +147,17 @@ impl std::fmt::Debug for Walker {
 impl Walker {
     /// Starts the sim, binds the gait and stands for the warm-up.
     pub fn start(paths: &ProjectPaths, options: &WalkerOptions) -> Result<Walker, WalkerError> {
+        Walker::start_reusing(paths, options, None)
+    }
+
+    /// [`start`](Self::start), on `reusable` when it runs the same launch (robot, scene, camera, decimation, wait,
+    /// CPU, no physical noise): that sim is reset to a fresh one's state at the new start pose instead of starting
+    /// another process. Otherwise `reusable` is closed and a new sim started.
+    pub fn start_reusing(
+        paths: &ProjectPaths,
+        options: &WalkerOptions,
+        reusable: Option<Session>,
+    ) -> Result<Walker, WalkerError> {
         let profile = match &options.profile {
             Some(profile) => Arc::clone(profile),
             None => Arc::new(RobotProfile::load(
@@ -160,7 +173,19 @@ impl Walker {
         if let Some(noise) = &options.noise {
             session_options.physical.clone_from(&noise.physical);
         }
-        let session = Session::start(paths, &session_options)?;
+        let (session, sim_reused) = match reusable {
+            Some(mut session) if session.runs(&session_options) => {
+                session.reset_episode(session_options.base_xy_yaw)?;
+                (session, true)
+            }
+            other => {
+                if let Some(old) = other {
+                    // Best effort: a sim of another launch that does not quit in order is killed on drop.
+                    let _ = old.close();
+                }
+                (Session::start(paths, &session_options)?, false)
+            }
+        };
         let gait = gait_config.build(&session.robot)?;
         let safety_config: SafetyConfig = options.safety.unwrap_or(profile.safety);
         let (_, home_base_height) = session.robot.home()?;
@@ -179,6 +204,7 @@ impl Walker {
             noise: options.noise.clone(),
             flash_collision: options.flash_collision.clone(),
             flash_goal_moved: false,
+            sim_reused,
         };
         walker.gait.reset(walker.session.state());
         let warmup_s = options.warmup_s.max(walker.gait.settle_s());
@@ -207,6 +233,11 @@ impl Walker {
     /// The latest state.
     pub fn state(&self) -> &RobotState {
         self.session.state()
+    }
+
+    /// Whether the walker runs on a sim kept from an earlier episode ([`start_reusing`](Self::start_reusing)).
+    pub fn sim_reused(&self) -> bool {
+        self.sim_reused
     }
 
     /// The session (robot, maps, sim).
@@ -457,5 +488,10 @@ impl Walker {
     /// Stops the sim in order.
     pub fn close(self) -> Result<(), WalkerError> {
         Ok(self.session.close()?)
+    }
+
+    /// Ends the walker and keeps its sim, for the next episode of the same launch ([`start_reusing`](Self::start_reusing)).
+    pub fn into_session(self) -> Session {
+        self.session
     }
 }

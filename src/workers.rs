@@ -34,6 +34,22 @@ impl WorkerPool {
         &self,
         jobs: VecDeque<J>,
         work: impl Fn(J) -> R + Sync,
+        on_result: impl FnMut(R) -> ControlFlow<()>,
+    ) where
+        J: Send,
+        R: Send,
+    {
+        self.run_with_state(jobs, || (), |(), job| work(job), on_result);
+    }
+
+    /// [`run`](Self::run) with a state per worker: `new_state` makes it on the worker's thread (after pinning), every
+    /// job of that worker gets it, and it is dropped on that thread when the worker has no job left (a worker's
+    /// kept sim, say).
+    pub fn run_with_state<S, J, R>(
+        &self,
+        jobs: VecDeque<J>,
+        new_state: impl Fn() -> S + Sync,
+        work: impl Fn(&mut S, J) -> R + Sync,
         mut on_result: impl FnMut(R) -> ControlFlow<()>,
     ) where
         J: Send,
@@ -51,13 +67,14 @@ impl WorkerPool {
             let (sender, receiver) = mpsc::channel::<R>();
             for worker in 0..workers {
                 let sender = sender.clone();
-                let (queue, work) = (&queue, &work);
+                let (queue, work, new_state) = (&queue, &work, &new_state);
                 let cpu = (!cpus.is_empty()).then(|| cpus[worker % cpus.len()]);
                 scope.spawn(move || {
                     if let Some(cpu) = cpu {
                         // Best effort: an unpinned pair is slower, not wrong.
                         let _ = crate::bridge::affinity::pin_current_thread(cpu);
                     }
+                    let mut state = new_state();
                     loop {
                         if crate::bridge::interrupt::requested() {
                             break;
@@ -67,7 +84,7 @@ impl WorkerPool {
                             Err(_) => None,
                         };
                         let Some(job) = job else { break };
-                        if sender.send(work(job)).is_err() {
+                        if sender.send(work(&mut state, job)).is_err() {
                             break;
                         }
                     }
@@ -109,6 +126,40 @@ mod tests {
             seen.sort_unstable();
             assert_eq!(seen, (0..23u32).map(|j| j * j).collect::<Vec<_>>());
         }
+    }
+
+    #[test]
+    fn each_worker_keeps_its_own_state_across_its_jobs() {
+        let made = std::sync::atomic::AtomicUsize::new(0);
+        let mut seen: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        WorkerPool {
+            workers: 3,
+            pin_cores: false,
+        }
+        .run_with_state(
+            (0..30u32).collect(),
+            // (which state, jobs it has seen)
+            || {
+                (
+                    made.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+                    0usize,
+                )
+            },
+            |state: &mut (usize, usize), _job| {
+                state.1 += 1;
+                *state
+            },
+            |(id, count)| {
+                seen.entry(id).or_default().push(count);
+                ControlFlow::Continue(())
+            },
+        );
+        assert!((1..=3).contains(&made.into_inner()));
+        // Every state saw its own worker's jobs one after another, and the states together saw each job once.
+        for counts in seen.values() {
+            assert_eq!(*counts, (1..=counts.len()).collect::<Vec<_>>());
+        }
+        assert_eq!(seen.values().map(Vec::len).sum::<usize>(), 30);
     }
 
     #[test]

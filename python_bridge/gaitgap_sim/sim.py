@@ -227,6 +227,17 @@ class Sim:
             self.data.qpos[a + 3:a + 7] = _quat_mul(_yaw_quat(yaw), self.data.qpos[a + 3:a + 7])
         mujoco.mj_forward(self.model, self.data)
 
+    def reset_episode(self, base_xy_yaw) -> None:
+        """Everything a fresh sim of this model has at launch, with the base at `base_xy_yaw`: the model fields the
+        commands change (PD bias gains, friction) back to their launch values, then `reset_home`. Nothing else in
+        the model changes after launch, and `mj_resetData` clears all of MjData (time, warm start, contacts,
+        warnings), so the next episode runs bit for bit as on a new sim (tests/sim_reuse.rs)."""
+        m = self.model
+        m.actuator_biasprm[:, :3] = 0.0
+        m.geom_friction[:, 0] = self.original_friction
+        self.base_xy_yaw = [float(v) for v in base_xy_yaw]
+        self.reset_home()
+
     def _apply_requests(self, command: "bridge.CommandHeader") -> None:
         m, d = self.model, self.data
         flags = command.flags
@@ -268,6 +279,14 @@ class Sim:
             if flags & bridge.QUIT:
                 return
             start = time.perf_counter()
+            if flags & bridge.RESET_EPISODE:
+                # As at launch: reset, then the `mj_step1` before the first publish. Other requests and steps wait
+                # for the next command.
+                self.reset_episode(command.base_pose[:3])
+                mujoco.mj_step1(m, d)
+                tick += 1
+                busy += time.perf_counter() - start
+                continue
             if flags & (bridge.RESET_HOME | bridge.SET_BASE_POSE | bridge.ADD_BASE_VELOCITY | bridge.SET_FRICTION):
                 self._apply_requests(command)
                 mujoco.mj_step1(m, d)

@@ -247,6 +247,7 @@ impl SimLink {
         self.command.header.tick = self.state.header.tick;
         self.send_command()?;
         self.command.header.flags &= !(command_flags::RESET_HOME
+            | command_flags::RESET_EPISODE
             | command_flags::SET_BASE_POSE
             | command_flags::ADD_BASE_VELOCITY
             | command_flags::SET_FRICTION

@@ -1,9 +1,10 @@
-//! One episode: a fresh sim with the robot at the episode's start pose, the policy deciding from the measured
-//! pose, each action executed physically (or teleported, in flash), and both metric variants at the end.
+//! One episode: a sim with the robot at the episode's start pose (new, or the worker's last one reset to a fresh
+//! sim's state), the policy deciding from the measured pose, each action executed physically (or teleported, in
+//! flash), and both metric variants at the end.
 //!
 //! Every failure becomes an [`EpisodeFailure`] whose kind is decided from the typed error where it arose. A finished
 //! episode is complete when it ends: a problem shutting its sim down afterwards is a warning on the result, never an
-//! error (the process is killed and reaped either way).
+//! error (the process is killed and reaped either way). A failed episode never hands its sim on.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -13,6 +14,7 @@ use std::time::Instant;
 use nalgebra::Point3;
 
 use super::job::{AgentPose, EpisodeOutcome, FinishedEpisode};
+use super::sim_cache::SimCache;
 use super::spec::JobSettings;
 use crate::bridge::{BridgeError, WaitStrategy};
 use crate::control::{DiscreteAction, Pose2};
@@ -55,6 +57,9 @@ pub struct EpisodeSetup<'a> {
     pub noise: Option<EpisodeNoise>,
     /// How the two processes wait (None: the session default, hybrid).
     pub wait: Option<WaitStrategy>,
+    /// The worker's sim from its last episode, reused when it runs the same launch; this episode's sim goes back
+    /// here when it ends cleanly.
+    pub sims: &'a mut SimCache,
 }
 
 /// Where and how an episode is logged.
@@ -295,7 +300,11 @@ fn drive(
     if let Some(wait) = setup.wait {
         options.session.wait = wait;
     }
-    let mut walker = Walker::start(setup.paths, &options).map_err(walker_failure)?;
+    let walker = Walker::start_reusing(setup.paths, &options, setup.sims.take());
+    if !walker.as_ref().is_ok_and(Walker::sim_reused) {
+        setup.sims.count_start();
+    }
+    let mut walker = walker.map_err(walker_failure)?;
     progress
         .mujoco_version
         .clone_from(&walker.session().robot.model.mujoco_version);
@@ -321,8 +330,8 @@ fn drive(
         if let Some(sensors) = sensors {
             config.camera = Some(sensors.camera.clone());
         }
-        // Each episode has its own sim, whose clock starts with the episode: log on that clock, so log times and
-        // the times in the detectors' messages agree (the warm-up before `t0` is simply not logged).
+        // The sim clock starts at 0 with each episode (a new sim, or a reused one reset): log on that clock, so log
+        // times and the times in the detectors' messages agree (the warm-up before `t0` is simply not logged).
         let mut recorder = EpisodeRecorder::new(log, config, names, 0.0);
         recorder
             .episode_start(
@@ -400,7 +409,7 @@ fn drive(
         .take_recorder()
         .map(|recorder| (recorder, walker.state().clone()));
     let mut warnings = Vec::new();
-    if let Err(e) = walker.close() {
+    if let Err(e) = setup.sims.keep(walker.into_session()) {
         warnings.push(format!(
             "the sim did not shut down cleanly after the episode ended (the result is complete): {e}"
         ));

@@ -276,6 +276,7 @@ fn merged_timings(shards: &[ShardDir]) -> ThisRun {
         jobs_run: 0,
         jobs_kept: 0,
         jobs_retried: 0,
+        sims_started: 0,
         workers: 0,
         wall_time_s: 0.0,
         episodes_per_minute: 0.0,
@@ -291,6 +292,7 @@ fn merged_timings(shards: &[ShardDir]) -> ThisRun {
             total.jobs_run += t.jobs_run;
             total.jobs_kept += t.jobs_kept;
             total.jobs_retried += t.jobs_retried;
+            total.sims_started += t.sims_started;
             total.workers += t.workers;
             total.wall_time_s = total.wall_time_s.max(t.wall_time_s);
             sim_time_s += t.real_time_factor * t.wall_time_s;

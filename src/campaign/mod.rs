@@ -29,6 +29,7 @@ pub mod run_dir;
 pub mod runner;
 pub mod scene_resolver;
 pub mod shard;
+pub mod sim_cache;
 pub mod spec;
 pub mod summary;
 
@@ -42,6 +43,7 @@ pub use run_dir::{RunDir, RunDirError};
 pub use runner::{run, CampaignRun, Progress};
 pub use scene_resolver::{resolve_scene, SceneNotFound};
 pub use shard::{CampaignKind, Shard, ShardMarker};
+pub use sim_cache::SimCache;
 pub use spec::{Campaign, Cell, JobSettings};
 pub use summary::{CellSummary, ErrorCounts, RunSummary};
 

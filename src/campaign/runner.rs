@@ -1,6 +1,7 @@
 //! Running a campaign: every job not yet in the run directory goes on one queue; the pool's workers each take whole
-//! jobs and run them on a fresh sim; the caller's thread records each result durably and reports progress; at the
-//! end (or on Ctrl-C, after the jobs in flight) every report is written from the finished jobs.
+//! jobs and run them on a sim of their own (kept from their last job when it runs the same launch, reset to a fresh
+//! sim's state); the caller's thread records each result durably and reports progress; at the end (or on Ctrl-C,
+//! after the jobs in flight) every report is written from the finished jobs.
 //!
 //! A job whose sim died or hung is retried once on a fresh sim (decided by the failure's kind); a second failure is
 //! recorded and the campaign goes on. Nothing about a job depends on the worker or the order.
@@ -17,6 +18,7 @@ use super::job::{FinishedEpisode, Job, JobRecord};
 use super::job_list::campaign_jobs;
 use super::reports::{is_single, write_reports};
 use super::run_dir::RunDir;
+use super::sim_cache::SimCache;
 use super::spec::Campaign;
 use super::summary::{RunSummary, ThisRun};
 use super::CampaignError;
@@ -66,7 +68,7 @@ struct Plan<'a> {
 }
 
 impl Plan<'_> {
-    fn attempt(&self, job: Job) -> FinishedEpisode {
+    fn attempt(&self, job: Job, sims: &mut SimCache) -> FinishedEpisode {
         let cell = &self.campaign.cells[job.cell];
         let entry = &self.set.entries[job.episode];
         let failed = |failure| FinishedEpisode::failed(&entry.episode, failure);
@@ -155,20 +157,22 @@ impl Plan<'_> {
                     }),
                 noise,
                 wait: self.wait,
+                sims,
             },
             &entry.episode,
         )
     }
 
-    /// Runs `job`, once more on a fresh sim if the first sim died or hung.
-    fn run(&self, job: Job) -> JobRecord {
-        let first = self.attempt(job);
+    /// Runs `job` (on the worker's kept sim when it fits), once more on a fresh sim if the first sim died or hung.
+    fn run(&self, job: Job, sims: &mut SimCache) -> JobRecord {
+        let first = self.attempt(job, sims);
         let retry = first
             .failure()
             .filter(|f| f.kind.is_retryable() && !interrupt::requested())
             .cloned();
         let (episode, attempts) = match &retry {
-            Some(_) => (self.attempt(job), 2),
+            // The failed attempt dropped its sim: the retry starts a new one.
+            Some(_) => (self.attempt(job, sims), 2),
             None => (first, 1),
         };
         JobRecord {
@@ -309,9 +313,11 @@ pub fn run(
         last: None,
     });
     let mut record_error = None;
-    plan.campaign.pool.run(
+    let sims_started = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    plan.campaign.pool.run_with_state(
         queue,
-        |job| plan.run(job),
+        || SimCache::new(plan.campaign.reuse_sims, Arc::clone(&sims_started)),
+        |sims, job| plan.run(job, sims),
         |record| {
             // A job cut short by Ctrl-C is not a result: it runs again next time.
             if interrupt::requested() {
@@ -350,6 +356,7 @@ pub fn run(
         jobs_run: run_now,
         jobs_kept: kept,
         jobs_retried: retried_now,
+        sims_started: sims_started.load(std::sync::atomic::Ordering::Relaxed),
         workers: campaign.pool.workers.max(1),
         wall_time_s,
         episodes_per_minute: per_wall(60.0 * run_now as f64),

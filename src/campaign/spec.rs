@@ -84,6 +84,9 @@ pub struct Campaign {
     pub out: PathBuf,
     /// Parallel sim/controller pairs.
     pub pool: WorkerPool,
+    /// A worker keeps its sim for its next episode of the same launch (default true; `--fresh-sims` turns it off).
+    /// Not part of the run's identity: episodes on a reused sim are bit-identical to episodes on new ones.
+    pub reuse_sims: bool,
     /// The policy servers of a remote policy (one per worker), checked before any job runs.
     pub servers: Option<std::sync::Arc<ServerPool>>,
     /// Run only this part of the jobs (default `None`: all of them).

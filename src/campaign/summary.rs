@@ -122,6 +122,9 @@ pub struct ThisRun {
     pub jobs_kept: usize,
     /// Jobs of this run retried on a fresh sim.
     pub jobs_retried: usize,
+    /// Sims started by this run (the other jobs reused their worker's sim; older files lack it: 0).
+    #[serde(default)]
+    pub sims_started: usize,
     /// Parallel sim/controller pairs.
     pub workers: usize,
     /// Wall time [s].

@@ -55,6 +55,9 @@ pub struct EvalConfig {
     pub workers: usize,
     /// Run only this part of the episodes (default `None`: all; see [`crate::campaign::shard`]).
     pub shard: Option<Shard>,
+    /// A worker reuses its sim for its next episode of the same scene (default true); false starts a new sim per
+    /// episode (`--fresh-sims`). No result depends on it ([`crate::campaign::SimCache`]).
+    pub reuse_sims: bool,
 }
 
 /// What defines an evaluation: its run directory holds results of exactly one (the episode limit is not part of
@@ -123,6 +126,7 @@ impl EvalConfig {
             record: None,
             workers: 1,
             shard: None,
+            reuse_sims: true,
         }
     }
 
@@ -205,6 +209,7 @@ impl EvalConfig {
                 workers: self.workers.max(1),
                 pin_cores: self.workers > 1,
             },
+            reuse_sims: self.reuse_sims,
             servers: self.servers.clone(),
             shard: self.shard,
         }

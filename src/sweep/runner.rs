@@ -84,6 +84,7 @@ pub fn campaign_of(
         record: None,
         out: out.to_path_buf(),
         pool,
+        reuse_sims: true,
         servers: None,
         shard,
     })

@@ -114,15 +114,19 @@ pub mod command_flags {
     pub const RENDER: u32 = 1 << 4;
     /// Set the friction of every geom (first coefficient) to `friction` before stepping.
     pub const SET_FRICTION: u32 = 1 << 5;
+    /// Start a new episode on the loaded model: everything a fresh sim would have, with the base at
+    /// `base_pose[0..3]` = (x [m], y [m], heading [rad]); sim time restarts at 0 and no step is taken.
+    pub const RESET_EPISODE: u32 = 1 << 6;
 
     /// Every flag with its name, for bindings.
-    pub const NAMED: [(&str, u32); 6] = [
+    pub const NAMED: [(&str, u32); 7] = [
         ("QUIT", QUIT),
         ("RESET_HOME", RESET_HOME),
         ("SET_BASE_POSE", SET_BASE_POSE),
         ("ADD_BASE_VELOCITY", ADD_BASE_VELOCITY),
         ("RENDER", RENDER),
         ("SET_FRICTION", SET_FRICTION),
+        ("RESET_EPISODE", RESET_EPISODE),
     ];
 }
 

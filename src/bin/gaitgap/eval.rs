@@ -37,6 +37,10 @@ pub struct EvalArgs {
     /// policy servers, one per server). No result depends on it.
     #[arg(long)]
     pub workers: Option<usize>,
+    /// Start a new sim for every episode instead of resetting the worker's sim of the same scene (slower; for
+    /// checking that reuse changes nothing).
+    #[arg(long)]
+    pub fresh_sims: bool,
     /// Success radius [m].
     #[arg(long, default_value_t = 3.0)]
     pub success_distance: f64,
@@ -197,6 +201,7 @@ pub fn config_of(args: &EvalArgs) -> anyhow::Result<EvalConfig> {
         record: args.log.record_config(false)?,
         workers,
         shard: args.shard.shard,
+        reuse_sims: !args.fresh_sims,
     })
 }
 
