@@ -25,6 +25,8 @@ pub enum BenchCommand {
     Sweep(crate::sweep::SweepBenchArgs),
     /// A seeing policy's decision before it thinks: one render (RGB + depth), the JPEG, the depth PNG, per preset.
     Camera(crate::bench_camera::CameraBenchArgs),
+    /// What an episode pays before its first action: a new sim against a reused one reset (interleaved rounds).
+    EpisodeStart(crate::bench_episode_start::EpisodeStartArgs),
 }
 
 #[derive(clap::Args)]
@@ -239,6 +241,7 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Log(args) => return crate::bench_log::run(args),
         BenchCommand::Sweep(args) => return crate::sweep::bench(args),
         BenchCommand::Camera(args) => return crate::bench_camera::run(args),
+        BenchCommand::EpisodeStart(args) => return crate::bench_episode_start::run(args),
     };
     let paths = ProjectPaths::discover();
     let cpus = cpu_count();

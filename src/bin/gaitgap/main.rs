@@ -4,6 +4,7 @@
 mod act;
 mod bench;
 mod bench_camera;
+mod bench_episode_start;
 mod bench_log;
 mod demo;
 mod eval;
