@@ -103,6 +103,26 @@ fn h1_40_forward_then_24_left_without_falling() {
     forty_forward_then_24_left("h1", 0.5);
 }
 
+/// The turn-in-place row of the README: every turn ends on its own (no timeout, no stuck event), the turns add up
+/// to a whole revolution and the robot stays where it stood.
+#[test]
+fn h1_24_turn_left_in_place_is_360_degrees_without_drifting() {
+    let report = run_actions(
+        "h1",
+        ExecutionMode::ClosedLoop,
+        &[DiscreteAction::TurnLeft; 24],
+    );
+    assert!(report.outcome.termination.is_none());
+    let turned = report.yaw_deg;
+    assert!((turned - 360.0).abs() <= 5.0, "turned {turned:.1}°");
+    let drift = report.distance_m;
+    assert!(drift <= 0.10, "drifted {drift:.3} m");
+    eprintln!(
+        "24 TURN_LEFT: {turned:.1}°, drift {drift:.3} m, {:.2} s per turn",
+        report.timing.sim_seconds / 24.0
+    );
+}
+
 #[test]
 fn h1_walking_into_a_wall_is_stuck_not_fallen() {
     walking_into_a_wall_is_stuck("h1");

@@ -123,6 +123,12 @@ pub struct BipedConfig {
     /// command (~0.5 s for a stepping biped) oscillates back and forth around the goal under a stiff hold; a soft
     /// one still closes a small error within the turn's settle.
     pub turn_position_gain: Option<f64>,
+    /// TURN only: done once the heading has been within `yaw_tolerance_deg` for `settle_s`, whatever the position
+    /// error (default false: both tolerances). The position hold still acts while the robot turns; what is left
+    /// of the error stays in the goal, which goals after it accumulate from, so the next FORWARD closes it. The
+    /// H1's soft hold commands 0.6 × a 5–8 cm error, inside the stepper's dead band: the turn never met the
+    /// position tolerance, timed out twice and the stuck rule fired with the robot standing in open space.
+    pub turn_done_on_yaw: bool,
     /// FORWARD only: done, without settling and whatever the heading error, as soon as the along-track error
     /// (goal minus position along the measured heading) is below `position_tolerance_m`, including a goal already
     /// passed (default false). Consecutive FORWARD actions then make one continuous walk instead of a stop (down

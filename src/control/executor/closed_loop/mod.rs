@@ -89,7 +89,9 @@ impl ClosedLoop {
         {
             return Progress::Finished { timed_out: false };
         }
-        let position_ok = along.hypot(across) < c.position_tolerance_m;
+        let is_turn = action != DiscreteAction::Forward;
+        let position_ok =
+            along.hypot(across) < c.position_tolerance_m || (is_turn && b.turn_done_on_yaw);
         let yaw_ok = yaw_error.abs() < c.yaw_tolerance_deg.to_radians();
         if position_ok && yaw_ok {
             let since = *self.settled_since.get_or_insert(state.time);
@@ -120,8 +122,11 @@ impl ClosedLoop {
             _ => turn_gain.unwrap_or(c.lateral_gain),
         };
         let vy = (lateral_gain * across).clamp(-c.max_lateral_m_s, c.max_lateral_m_s);
-        // Steer toward the goal line while driving forward.
-        let steer = if vx > 0.0 {
+        // Steer toward the goal line while driving forward; never during a TURN, whose position hold also
+        // commands vx > 0 when the robot is behind its goal: the steer then moved the heading the turn settles on
+        // by `cross_track_yaw_gain` × the cross-track error (3° at 5 cm for the H1), outside the yaw tolerance,
+        // and the turn never ended.
+        let steer = if action == DiscreteAction::Forward && vx > 0.0 {
             (b.cross_track_yaw_gain * across)
                 .clamp(-MAX_CROSS_TRACK_STEER_RAD, MAX_CROSS_TRACK_STEER_RAD)
         } else {
@@ -247,6 +252,44 @@ mod tests {
         assert!((cmd.vx - 0.375).abs() < 1e-9, "{cmd:?}");
     }
 
+    /// Ticks a TURN_LEFT begun at the origin with the robot held at (`x`, `y`) with the goal's heading from
+    /// 0.1 s to `until` [s] every 10 ms; returns the last step.
+    fn turn_left_held_at(config: ExecutorConfig, x: f64, y: f64, until: f64) -> ExecutorStep {
+        let start = state_at(0.0, 0.0, 0.0, 0.0);
+        let mut executor = ActionExecutor::new(config);
+        executor.reset(&start);
+        let mut last = executor.begin(DiscreteAction::TurnLeft, &start);
+        let mut k = 10;
+        while matches!(last, ExecutorStep::Drive(_)) && f64::from(k) * 0.01 <= until + 1e-9 {
+            let turned = state_at(x, y, 15f64.to_radians(), f64::from(k) * 0.01);
+            last = executor.tick(&turned).expect("an action in progress");
+            k += 1;
+        }
+        last
+    }
+
+    #[test]
+    fn a_turn_done_on_yaw_ends_with_its_position_error_left_in_the_goal() {
+        // Turned exactly, but 7 cm from the goal position: outside the 5 cm tolerance.
+        let mut config = ExecutorConfig::default();
+        // Both tolerances (default): the turn never ends before its timeout.
+        let ExecutorStep::Done(outcome) = turn_left_held_at(config, -0.07, 0.0, 10.0) else {
+            panic!("no end")
+        };
+        assert!(outcome.timed_out, "{outcome:?}");
+        // Done on yaw: after the settle, not timed out, the error reported.
+        config.closed_loop.biped.turn_done_on_yaw = true;
+        let ExecutorStep::Done(outcome) = turn_left_held_at(config, -0.07, 0.0, 10.0) else {
+            panic!("no end")
+        };
+        assert!(
+            !outcome.timed_out
+                && outcome.duration_s < 0.5
+                && (outcome.position_error_m - 0.07).abs() < 1e-9,
+            "{outcome:?}"
+        );
+    }
+
     #[test]
     fn pass_through_lead_ends_forward_early_by_the_commanded_speed() {
         let mut config = ExecutorConfig::default();
@@ -295,6 +338,22 @@ mod tests {
             (cmd.wz - 2.0 * super::MAX_CROSS_TRACK_STEER_RAD).abs() < 1e-9,
             "{cmd:?}"
         );
+    }
+
+    #[test]
+    fn a_turn_holding_position_does_not_steer_off_its_heading() {
+        let mut config = ExecutorConfig::default();
+        config.closed_loop.biped.cross_track_yaw_gain = 1.0;
+        config.closed_loop.biped.turn_position_gain = Some(0.6);
+        config.closed_loop.max_accel_m_s2 = 100.0;
+        config.closed_loop.max_yaw_accel_rad_s2 = 100.0;
+        // At the turn's goal heading, 5 cm behind and 5 cm right of its position: the hold walks forward (vx > 0)
+        // and left, and the heading is already right, so no yaw rate.
+        let ExecutorStep::Drive(cmd) = turn_left_held_at(config, -0.05, -0.05, 0.1) else {
+            panic!("the turn ended")
+        };
+        assert!(cmd.vx > 0.0 && cmd.vy > 0.0, "{cmd:?}");
+        assert!(cmd.wz.abs() < 1e-9, "{cmd:?}");
     }
 
     #[test]
