@@ -9,7 +9,7 @@ use gaitgap::control::h1_dcm::{H1Dcm, H1DcmConfig};
 use gaitgap::control::{Locomotion, VelocityCommand};
 use gaitgap::paths::ProjectPaths;
 use gaitgap::robot::RobotState;
-use gaitgap::scenario::{BareGait, Perturbation, WalkPlan, WalkReport};
+use gaitgap::scenario::{BareGait, Perturbation, Scenario, WalkPlan, WalkReport};
 use gaitgap::session::{Session, SessionOptions};
 
 type TestResult = Result<(), Box<dyn std::error::Error>>;
@@ -265,6 +265,46 @@ fn same_run_twice_gives_a_bit_identical_trajectory() -> TestResult {
         let same = a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
         assert!(same, "trajectories differ at tick {tick}: {a:?} vs {b:?}");
     }
+    Ok(())
+}
+
+/// Walks every command of the `[command_limits]` grid of `dcm.toml` (each component at its bound, 0 or its other
+/// bound: 27 commands) for 20 s through the walker, as `gaitgap walk` does: none may fall or get stuck. The
+/// tracking (mean speed in the heading frame against the command) is printed; the README's table has it.
+#[test]
+fn every_command_of_the_limits_grid_walks_20_s_without_a_fall() -> TestResult {
+    let limits = load_config()?.command_limits;
+    let paths = ProjectPaths::discover();
+    let mut failures = Vec::new();
+    for command in limits.grid() {
+        let report = Scenario::new("h1").walk(&paths, &WalkPlan::new(command, 20.0))?;
+        let speed = command.vx.hypot(command.vy);
+        let error =
+            (report.mean_forward_m_s - command.vx).hypot(report.mean_lateral_m_s - command.vy);
+        eprintln!(
+            "({:+.2}, {:+.2}, {:+.2}): mean ({:+.3}, {:+.3}, {:+.3}), speed error {}, {}",
+            command.vx,
+            command.vy,
+            command.wz,
+            report.mean_forward_m_s,
+            report.mean_lateral_m_s,
+            report.mean_yaw_rate_rad_s,
+            if speed > 0.0 {
+                format!("{:.0} %", 100.0 * error / speed)
+            } else {
+                format!("{error:.3} m/s")
+            },
+            report
+                .outcome
+                .termination_text
+                .as_deref()
+                .unwrap_or("no fall")
+        );
+        if report.outcome.termination.is_some() {
+            failures.push((command, report.outcome.termination_text));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
     Ok(())
 }
 

@@ -56,6 +56,14 @@ pub struct WalkReport {
     pub yaw_deg: f64,
     /// Commanded yaw rate × planned duration [deg].
     pub commanded_yaw_deg: f64,
+    /// Mean forward speed over the time walked, in the base's heading frame at each tick [m/s]: the path walked
+    /// along the heading, tick by tick, over the time. On an arc (a yaw rate) this is what tracks `vx`, while
+    /// `forward_m` is along the start heading only.
+    pub mean_forward_m_s: f64,
+    /// Mean leftward speed, the same way [m/s].
+    pub mean_lateral_m_s: f64,
+    /// Mean yaw rate over the time walked (unwrapped yaw turned / time) [rad/s].
+    pub mean_yaw_rate_rad_s: f64,
     /// How it ended.
     #[serde(flatten)]
     pub outcome: Outcome,
@@ -68,6 +76,15 @@ pub struct WalkReport {
     /// Base pose at the end (not in the JSON).
     #[serde(skip)]
     pub end: Pose2,
+}
+
+/// `amount` per second of `elapsed` [s] (0 when no time passed).
+fn per_second(amount: f64, elapsed: f64) -> f64 {
+    if elapsed > 0.0 {
+        amount / elapsed
+    } else {
+        0.0
+    }
 }
 
 impl WalkPlan {
@@ -135,7 +152,10 @@ impl WalkPlan {
         let wall = Instant::now();
         let mut yaw = UnwrappedYaw::new(start.yaw);
         let moving = self.command != VelocityCommand::ZERO;
+        // Path walked in the heading frame of each tick: (along, left) [m].
+        let mut body_path = (0.0, 0.0);
         while body.state().time - t0 < self.duration_s - TIME_EPSILON_S {
+            let before = Pose2::of_base(body.state());
             match schedule.due(body.state().time - t0) {
                 Some(Perturbation::Push { vx, vy, .. }) => body.session_mut().push(vx, vy),
                 Some(Perturbation::Friction { mu, .. }) => body.session_mut().set_friction(mu)?,
@@ -143,6 +163,9 @@ impl WalkPlan {
             }
             let termination = body.tick(self.command, moving)?;
             observe(body.state());
+            let after = Pose2::of_base(body.state());
+            let (along, left) = before.offset_in_heading_frame(after.x, after.y);
+            body_path = (body_path.0 + along, body_path.1 + left);
             if termination.is_some() {
                 break;
             }
@@ -173,6 +196,9 @@ impl WalkPlan {
             lateral_m: lateral,
             yaw_deg: yaw.turned().to_degrees(),
             commanded_yaw_deg: (wz * self.duration_s).to_degrees(),
+            mean_forward_m_s: per_second(body_path.0, elapsed),
+            mean_lateral_m_s: per_second(body_path.1, elapsed),
+            mean_yaw_rate_rad_s: per_second(yaw.turned(), elapsed),
             outcome: Outcome::of(body.termination()),
             timing: Timing::new(elapsed, wall_seconds),
             start,

@@ -73,6 +73,8 @@ pub struct FootholdRule {
     pub integral_gain: f64,
     /// Step vector fed forward for a commanded velocity v, as a fraction of v·T [1].
     pub step_length_scale: f64,
+    /// … and across the heading [1].
+    pub lateral_step_length_scale: f64,
 }
 
 /// What the foothold rule needs at one tick.
@@ -108,7 +110,10 @@ impl FootholdRule {
         let cop = self.cop_reference(input.stance_ankle, input.heading);
         let dcm_at_touchdown = self.lipm.predict_dcm(input.dcm, cop, input.time_left);
         let offset = self.lipm.periodic_offset(
-            input.vel_cmd * (self.step_time_s * self.step_length_scale),
+            Vector2::new(
+                input.vel_cmd.x * (self.step_time_s * self.step_length_scale),
+                input.vel_cmd.y * (self.step_time_s * self.lateral_step_length_scale),
+            ),
             self.step_time_s,
             self.step_width_m,
             input.swing_sign,
@@ -168,6 +173,7 @@ mod tests {
             lateral_raibert_gain_s: 0.0,
             integral_gain: 0.0,
             step_length_scale: 1.0,
+            lateral_step_length_scale: 1.0,
         };
         let vel = Vector2::new(0.3, 0.0);
         let mut stance = Vector2::new(0.0, -0.11);
@@ -208,6 +214,7 @@ mod tests {
             lateral_raibert_gain_s: 0.2,
             integral_gain: 0.3,
             step_length_scale: 1.0,
+            lateral_step_length_scale: 1.0,
         };
         let base = FootholdInput {
             stance_ankle: Vector2::new(0.0, 0.0),

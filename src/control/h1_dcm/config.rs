@@ -6,6 +6,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use super::command_limits::CommandLimits;
 use super::error::H1DcmError;
 use super::leg_kinematics::LegGeometry;
 use crate::config_check::{require, require_all, Rule};
@@ -53,6 +54,12 @@ pub struct H1DcmConfig {
     /// this model the stepper walks ~30 % faster than the LIPM predicts (0.25 m/s for 10 s: 3.30 m at 1.0, 2.72 m
     /// at 0.7); a larger Raibert gain or a sagittal integral trim destabilised discrete actions instead.
     pub step_length_scale: f64,
+    /// The same fraction across the heading, for a commanded lateral velocity [1] (default: 1.0). The stepper's
+    /// sagittal speed-up does not happen laterally: with 0.7 a lateral command of 0.1–0.3 m/s walked ~30 % slow
+    /// (robots/h1/NOTES-dcm.md, "Omnidirectional walking").
+    pub lateral_step_length_scale: f64,
+    /// The command envelope measured to walk without a fall (`[command_limits]`; defaults in [`CommandLimits`]).
+    pub command_limits: CommandLimits,
     /// Bound on each heading-frame component of the accumulated drift (anti-windup) [m] (default: 0.3).
     pub max_drift_m: f64,
     /// Largest horizontal distance from the stance ankle to a foothold [m] (default: 0.6).
@@ -119,6 +126,8 @@ impl Default for H1DcmConfig {
             lateral_raibert_gain_s: 0.15,
             integral_gain: 0.0,
             step_length_scale: 0.7,
+            lateral_step_length_scale: 1.0,
+            command_limits: CommandLimits::default(),
             max_drift_m: 0.3,
             max_step_reach_m: 0.6,
             min_step_width_m: 0.12,
@@ -169,6 +178,7 @@ impl H1DcmConfig {
                 ("leg_kp", self.leg_kp),
                 ("hip_roll_kp", self.hip_roll_kp),
                 ("step_length_scale", self.step_length_scale),
+                ("lateral_step_length_scale", self.lateral_step_length_scale),
                 ("leg.thigh_length_m", self.leg.thigh_length_m),
                 ("leg.shank_length_m", self.leg.shank_length_m),
             ],
@@ -188,6 +198,7 @@ impl H1DcmConfig {
             ],
             Rule::NonNegative,
         )?;
+        self.command_limits.validate()?;
         require("decimation", f64::from(self.decimation), Rule::AtLeast(1.0))?;
         // The stretched leg must reach below the pelvis height: hip depth + thigh + shank.
         let reach_m = self.leg.hip_yaw_in_pelvis_m[2].abs()

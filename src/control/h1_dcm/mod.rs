@@ -23,6 +23,7 @@
 //! `update` does not allocate.
 
 pub mod capture_point;
+pub mod command_limits;
 pub mod config;
 pub mod error;
 pub mod leg_kinematics;
@@ -31,6 +32,7 @@ pub mod swing;
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
 pub use capture_point::{FootholdInput, FootholdRule, Lipm};
+pub use command_limits::CommandLimits;
 pub use config::{H1DcmConfig, UpperBodyJoint};
 pub use error::H1DcmError;
 pub use leg_kinematics::{LegAngles, LegGeometry, Side};
@@ -175,6 +177,7 @@ impl H1Dcm {
             lateral_raibert_gain_s: config.lateral_raibert_gain_s,
             integral_gain: config.integral_gain,
             step_length_scale: config.step_length_scale,
+            lateral_step_length_scale: config.lateral_step_length_scale,
         };
         let ramp = CommandRamp::new(config.accel_limit_m_s2, config.yaw_accel_limit_rad_s2);
         Ok(H1Dcm {
