@@ -1,6 +1,6 @@
-//! The velocity commands the H1 stepper is measured to walk without a fall and within 20 % of the command
-//! (`[command_limits]` in `robots/h1/dcm.toml`). The controller does not clamp to them: they document what was
-//! measured, and `tests/locomotion_h1.rs` walks their corners.
+//! The velocity commands the H1 stepper is measured to walk for 20 s without a fall (`[command_limits]` in
+//! `robots/h1/dcm.toml`; how closely each is tracked is in the README's "Robots and walking"). The controller does
+//! not clamp to them: they document what was measured, and `tests/locomotion_h1.rs` walks their grid.
 
 use serde::Deserialize;
 
