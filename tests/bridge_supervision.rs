@@ -64,8 +64,12 @@ fn segment_has_mode_0600_while_it_exists() {
         .permissions()
         .mode();
     assert_eq!(mode & 0o777, 0o600, "{}", segments[0].display());
-    child.kill().expect("kill");
-    child.wait().expect("reap");
+    // SIGTERM, not SIGKILL: a SIGKILLed run cannot unlink its segment, and a test must leave /dev/shm as it found it.
+    // SAFETY (test): signalling a process we started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
+    let status = child.wait().expect("reap");
+    assert_eq!(status.code(), Some(143), "a SIGTERMed run exits 143");
+    assert!(!segments[0].exists(), "segment left behind");
 }
 
 /// A hang guard, not a speed bound: the run notices a dead sim within one 20 ms wait slice on an idle machine,

@@ -11,6 +11,14 @@ pub enum BridgeError {
     /// Creating, mapping or copying into the segment failed (see the wire crate's messages).
     #[error(transparent)]
     Wire(#[from] gaitgap_wire::WireError),
+    /// The segment's owner lock could not be taken (it tells later runs that this one is alive).
+    #[error("cannot lock the shared-memory segment {path}: {source}")]
+    SegmentLock {
+        /// The segment's file.
+        path: PathBuf,
+        /// OS error.
+        source: std::io::Error,
+    },
     /// The Python interpreter of the project environment is missing.
     #[error(
         "Python interpreter not found at {path}; run `./gaitgap setup` to create the project environment, or set \

@@ -11,6 +11,7 @@ pub mod link;
 #[allow(unsafe_code)]
 pub mod process;
 pub mod segment;
+pub mod stale;
 
 pub use gaitgap_wire as wire;
 

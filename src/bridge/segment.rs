@@ -2,7 +2,8 @@
 //!
 //! The name is `/gaitgap-<pid>-<128 random bits>`; creation (exclusive, mode 0600, space reserved), copies and
 //! unlinking on drop (normal end, error, and — through the interrupt flag every wait checks — Ctrl-C) are the
-//! wire crate's.
+//! wire crate's. A segment also holds an advisory lock on its own file while it lives, and the first segment a
+//! process creates removes those that killed runs left behind (see [`super::stale`]).
 
 use gaitgap_wire::{
     Capacity, CommandHeader, Control, Header, MappedSegment, Region, StateHeader, TextRegion,
@@ -15,7 +16,12 @@ use super::error::BridgeError;
 pub struct Segment {
     name: String,
     mapped: MappedSegment,
+    /// Held for the segment's life: tells [`super::stale`] that its owner is alive, whatever its pid looks like.
+    _owner_lock: std::fs::File,
 }
+
+/// Once per process, before its first segment: the segments of runs that died without unlinking theirs go.
+static STALE_SWEEP: std::sync::Once = std::sync::Once::new();
 
 fn random_suffix() -> Result<String, BridgeError> {
     let mut bytes = [0u8; 16];
@@ -23,12 +29,36 @@ fn random_suffix() -> Result<String, BridgeError> {
     Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
 }
 
+/// Where the shared-memory object `name` (starting with `/`) appears in the file system.
+fn shm_path(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(super::stale::SHM_DIR).join(name.trim_start_matches('/'))
+}
+
 impl Segment {
     /// Creates and maps a fresh segment for `capacity`, with its header and a zeroed body.
     pub fn create(capacity: Capacity) -> Result<Segment, BridgeError> {
+        STALE_SWEEP.call_once(|| {
+            super::stale::remove_stale_segments();
+        });
         let name = format!("/gaitgap-{}-{}", std::process::id(), random_suffix()?);
         let mapped = MappedSegment::create(&name, capacity)?;
-        Ok(Segment { name, mapped })
+        let path = shm_path(&name);
+        let lock_error = |source| BridgeError::SegmentLock {
+            path: path.clone(),
+            source,
+        };
+        let owner_lock = std::fs::File::open(&path).map_err(lock_error)?;
+        owner_lock.try_lock().map_err(|e| {
+            lock_error(match e {
+                std::fs::TryLockError::Error(source) => source,
+                std::fs::TryLockError::WouldBlock => std::io::ErrorKind::WouldBlock.into(),
+            })
+        })?;
+        Ok(Segment {
+            name,
+            mapped,
+            _owner_lock: owner_lock,
+        })
     }
 
     /// The name to pass to the sim (starts with `/`).
@@ -38,7 +68,7 @@ impl Segment {
 
     /// Where the segment appears in the file system.
     pub fn path(&self) -> std::path::PathBuf {
-        std::path::Path::new("/dev/shm").join(self.name.trim_start_matches('/'))
+        shm_path(&self.name)
     }
 
     /// The header this segment was created with.

@@ -106,6 +106,9 @@ def test_a_run_killed_mid_episode_leaves_earlier_files_valid_and_the_last_recove
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
+    # A SIGKILLed run cannot unlink its shared-memory segment (the next gaitgap run would): leave /dev/shm clean.
+    for segment in Path("/dev/shm").glob(f"gaitgap-{proc.pid}-*"):
+        segment.unlink(missing_ok=True)
     files = sorted(mcap_dir.glob("*.mcap"))
     assert len(files) >= 2
     finished, running = files[:-1], files[-1]

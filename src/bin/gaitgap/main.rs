@@ -122,12 +122,16 @@ fn main() {
         Command::View(args) => view::run(&args),
         Command::Log { which } => log_tools::run(&which),
     };
-    if let Err(err) = result {
-        eprintln!("gaitgap: error: {err:#}");
-        std::process::exit(if gaitgap::bridge::interrupt::requested() {
-            130
-        } else {
-            1
-        });
+    // A run stopped by a signal exits with the shell's code for it (130 SIGINT, 143 SIGTERM), even where the command
+    // itself returned normally: a scheduler must not record a stopped run as a success.
+    let interrupted = gaitgap::bridge::interrupt::signal();
+    match (result, interrupted) {
+        (Err(err), _) => eprintln!("gaitgap: error: {err:#}"),
+        (Ok(()), Some(signal)) => eprintln!(
+            "gaitgap: stopped by {}",
+            gaitgap::bridge::interrupt::describe(signal)
+        ),
+        (Ok(()), None) => return,
     }
+    std::process::exit(gaitgap::bridge::interrupt::exit_code().unwrap_or(1));
 }
