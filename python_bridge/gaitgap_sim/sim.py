@@ -182,6 +182,9 @@ class Sim:
         self.model = compile_with_physical(scene, robot, launch.get("physical"), launch.get("base_xy_yaw"))
         if launch.get("timestep"):
             self.model.opt.timestep = float(launch["timestep"])
+        # MuJoCo would reset a diverged state to qpos0 at time 0 and go on; publish it instead, so the policy
+        # process sees the NaN or huge values and ends the episode as `sim_diverged`.
+        self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.data = mujoco.MjData(self.model)
         names = launch.get("jacobian_bodies", [])
         self.jacobian_bodies = []

@@ -62,6 +62,22 @@ pub enum BridgeError {
         /// Error text or stderr tail, prefixed with ": " when present.
         detail: String,
     },
+    /// The simulation produced a NaN, infinite or huge state (MuJoCo's "simulation is unstable").
+    #[error(
+        "the simulation diverged at control tick {tick} (sim time {sim_time_s:.3} s): {field} = {value:e} (NaN, \
+         infinite or beyond ±1e10, what MuJoCo calls unstable); the model, its physical noise or the commands sent \
+         are unstable at this time step"
+    )]
+    Diverged {
+        /// Tick of the diverged state.
+        tick: u64,
+        /// Sim time of the last good state [s].
+        sim_time_s: f64,
+        /// The first bad value: `qpos[i]`, `qvel[i]` or `time`.
+        field: String,
+        /// Its value.
+        value: f64,
+    },
     /// The sim stopped answering.
     #[error("the sim process did not answer within {waited_s:.1} s while {what}; it was stopped")]
     Timeout {

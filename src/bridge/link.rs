@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use gaitgap_wire::signal::{self, WaitStrategy};
 use gaitgap_wire::{command_flags, sim_status, Capacity, CommandHeader, StateHeader};
 
+use super::divergence;
 use super::error::BridgeError;
 use super::interrupt;
 use super::process::{describe_exit, SimProcess, SimProgram};
@@ -196,6 +197,7 @@ impl SimLink {
 
     fn read_state(&mut self) -> Result<(), BridgeError> {
         let l = self.segment.header().layout;
+        let last_good_time = self.state.header.time;
         let s = &mut self.state;
         s.header = self.segment.read_state_header();
         self.segment.read_f64(l.qpos, &mut s.qpos)?;
@@ -208,7 +210,16 @@ impl SimLink {
         self.segment.read_f64(l.xquat, &mut s.xquat)?;
         self.segment
             .read_f64(l.body_jacobian, &mut s.body_jacobian)?;
-        Ok(())
+        // Every state, so that no caller can act on (or record as a result) a blown-up simulation.
+        match divergence::first_bad_value(s) {
+            None => Ok(()),
+            Some(bad) => Err(BridgeError::Diverged {
+                tick: s.header.tick,
+                sim_time_s: last_good_time,
+                field: bad.field,
+                value: bad.value,
+            }),
+        }
     }
 
     /// The handshake text (JSON) the sim published.

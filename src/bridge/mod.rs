@@ -5,6 +5,7 @@
 
 #[allow(unsafe_code)]
 pub mod affinity;
+pub mod divergence;
 pub mod error;
 pub mod interrupt;
 pub mod link;

@@ -93,6 +93,7 @@ fn walker_failure(error: WalkerError) -> EpisodeFailure {
                 signal: Some(_), ..
             } => FailureKind::SimDied,
             BridgeError::Timeout { .. } | BridgeError::Interrupted => FailureKind::SimHung,
+            BridgeError::Diverged { .. } => FailureKind::SimDiverged,
             _ => FailureKind::SimStart,
         },
         WalkerError::Session(SessionError::SceneNotFound { .. }) => FailureKind::Scene,
