@@ -30,6 +30,7 @@ pub mod safety;
 pub mod scenario;
 pub mod scenegen;
 pub mod session;
+pub mod storage;
 pub mod sweep;
 pub mod walker;
 pub mod workers;

@@ -18,7 +18,7 @@ use crate::bridge::{BridgeError, WaitStrategy};
 use crate::control::{DiscreteAction, Pose2};
 use crate::episode::{EpisodeFailure, FailureKind, TerminationReason};
 use crate::episodes::Episode;
-use crate::log::{EpisodeLog, EpisodeLogMeta};
+use crate::log::{EpisodeLog, EpisodeLogMeta, LogError};
 use crate::metrics::{EpisodeMetrics, EpisodeTrace, MetricsError};
 use crate::nav::{GridPlanner, OccupancyGrid};
 use crate::noise::EpisodeNoise;
@@ -97,7 +97,7 @@ fn walker_failure(error: WalkerError) -> EpisodeFailure {
             _ => FailureKind::SimStart,
         },
         WalkerError::Session(SessionError::SceneNotFound { .. }) => FailureKind::Scene,
-        WalkerError::Log(_) => FailureKind::Log,
+        WalkerError::Log(log) => log_kind(log),
         _ => FailureKind::Walker,
     };
     EpisodeFailure::new(kind, error.to_string())
@@ -107,8 +107,21 @@ fn policy_failure(error: PolicyError) -> EpisodeFailure {
     EpisodeFailure::new(FailureKind::Policy, error.to_string())
 }
 
-fn log_failure(message: String) -> EpisodeFailure {
-    EpisodeFailure::new(FailureKind::Log, message)
+/// A log that cannot be written for a full or read-only disk stops the run (`storage`); any other is the log's own.
+fn log_kind(error: &LogError) -> FailureKind {
+    if error.storage_fault().is_some() {
+        FailureKind::Storage
+    } else {
+        FailureKind::Log
+    }
+}
+
+/// `context: error: causes…`: the whole chain, since an MCAP I/O error's own text does not name the OS error.
+fn log_failure(error: &LogError, context: &str) -> EpisodeFailure {
+    EpisodeFailure::new(
+        log_kind(error),
+        format!("{context}: {}", crate::log::error_chain(error)),
+    )
 }
 
 /// A trace the metrics refuse: NaN positions are a diverged sim; anything else is the metrics' own failure.
@@ -240,9 +253,10 @@ pub fn run_episode(mut setup: EpisodeSetup<'_>, episode: &Episode) -> FinishedEp
                     match recorder.finish(&state, &metrics.termination, &metrics_record(metrics)) {
                         Ok(_) => outcome,
                         // An episode whose log cannot be completed is incomplete: it runs again next time.
-                        Err(e) => EpisodeOutcome::Failed(log_failure(format!(
-                            "the MCAP log could not be finished: {e}"
-                        ))),
+                        Err(e) => EpisodeOutcome::Failed(log_failure(
+                            &e,
+                            "the MCAP log could not be finished",
+                        )),
                     }
                 }
                 (Some((recorder, state)), EpisodeOutcome::Failed(failure)) => {
@@ -309,7 +323,7 @@ fn drive(
             ..target.meta.clone()
         };
         let log = EpisodeLog::create(target.path, &meta, &target.config.log)
-            .map_err(|e| log_failure(format!("MCAP log {}: {e}", target.path.display())))?;
+            .map_err(|e| log_failure(&e, &format!("MCAP log {}", target.path.display())))?;
         let names = walker
             .session()
             .robot
@@ -331,7 +345,7 @@ fn drive(
                 episode.goal_position(),
                 episode.instruction_text(),
             )
-            .map_err(|e| log_failure(format!("MCAP log: {e}")))?;
+            .map_err(|e| log_failure(&e, "MCAP log"))?;
         walker.attach_recorder(recorder);
     }
     setup

@@ -74,6 +74,21 @@ pub enum CampaignError {
         /// What is wrong.
         message: String,
     },
+    /// A full, over-quota or read-only file system: the run stopped there; every job recorded before is kept.
+    #[error(
+        "the run stopped: cannot write {path}: {message}; the {kept} finished jobs recorded before are kept in \
+         {out}: free space (or make it writable) and re-run the same command to resume"
+    )]
+    Storage {
+        /// The file that could not be written.
+        path: PathBuf,
+        /// The OS error.
+        message: String,
+        /// Jobs recorded in the resume log (this run's and earlier runs').
+        kept: usize,
+        /// The run directory.
+        out: PathBuf,
+    },
     /// Ctrl-C or SIGTERM: the jobs in flight finished or were dropped, every finished one is kept.
     #[error("interrupted after {done} of {total} jobs; finished results are kept in {out} (re-run to resume)")]
     Interrupted {

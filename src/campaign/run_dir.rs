@@ -334,4 +334,62 @@ mod tests {
         let err = RunDir::open(&dir, &identity).unwrap_err();
         assert!(err.to_string().contains("line 1"), "{err}");
     }
+
+    fn record(id: u64) -> JobRecord {
+        use crate::episode::{EpisodeFailure, FailureKind};
+        let at = nalgebra::Point3::new(0.0, 0.0, 0.0);
+        let episode = crate::episodes::Episode::new_generated(
+            id,
+            id,
+            "flat",
+            at,
+            0.0,
+            at,
+            3.0,
+            vec![at, at],
+            "stay",
+            vec![0],
+            0.0,
+        )
+        .unwrap();
+        JobRecord {
+            cell_id: "h1".into(),
+            episode_index: id as usize,
+            seed: 0,
+            attempts: 1,
+            retried_because: None,
+            episode: super::super::job::FinishedEpisode::failed(
+                &episode,
+                EpisodeFailure::new(FailureKind::Refused, "test"),
+            ),
+        }
+    }
+
+    /// A full disk under the resume log (`/dev/full`: every write fails with ENOSPC): the error names the log and
+    /// says why, and what was recorded before stays, for a resumed run to keep.
+    #[test]
+    fn a_full_disk_under_the_resume_log_names_it_and_keeps_what_was_recorded() {
+        let Ok(full) = OpenOptions::new().write(true).open("/dev/full") else {
+            return; // no /dev/full on this system
+        };
+        let dir = std::env::temp_dir().join(format!("gaitgap-rundir-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let identity = serde_json::json!({"robot": "h1"});
+        let mut run = RunDir::open(&dir, &identity).unwrap();
+        run.record(record(1)).unwrap();
+        run.log = full;
+        let err = run.record(record(2)).unwrap_err();
+        match &err {
+            RunDirError::Io { path, source } => {
+                assert_eq!(path, &dir.join(RESUME_LOG));
+                assert_eq!(source.kind(), std::io::ErrorKind::StorageFull);
+            }
+            other => panic!("expected an I/O error, got {other}"),
+        }
+        assert!(err.to_string().contains("episodes.jsonl"), "{err}");
+        drop(run);
+        let reopened = RunDir::open(&dir, &identity).unwrap();
+        assert_eq!(reopened.finished(), &[record(1)]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

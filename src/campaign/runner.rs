@@ -7,7 +7,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 use std::ops::ControlFlow;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -16,7 +16,7 @@ use super::episode_set::EpisodeSet;
 use super::job::{FinishedEpisode, Job, JobRecord};
 use super::job_list::campaign_jobs;
 use super::reports::{is_single, write_reports};
-use super::run_dir::RunDir;
+use super::run_dir::{RunDir, RunDirError};
 use super::spec::Campaign;
 use super::summary::{RunSummary, ThisRun};
 use super::CampaignError;
@@ -99,19 +99,16 @@ impl Plan<'_> {
         } else {
             None
         };
-        let log_dir = self.campaign.out.join("mcap");
-        let log_path = if self.single {
-            log_file_name(&log_dir, entry.episode.id())
-        } else {
-            log_file_name(
-                &log_dir.join(&cell.id).join(format!("seed_{}", job.seed)),
-                entry.episode.id(),
-            )
-        };
+        let log_path = self.log_path(job);
         if let Some(parent) = log_path.parent().filter(|_| self.campaign.record.is_some()) {
             if let Err(e) = std::fs::create_dir_all(parent) {
+                let kind = if crate::storage::is_storage_fault(e.kind()) {
+                    FailureKind::Storage
+                } else {
+                    FailureKind::Log
+                };
                 return failed(EpisodeFailure::new(
-                    FailureKind::Log,
+                    kind,
                     format!("{}: {e}", parent.display()),
                 ));
             }
@@ -160,8 +157,24 @@ impl Plan<'_> {
         )
     }
 
-    /// Runs `job`, once more on a fresh sim if the first sim died or hung.
-    fn run(&self, job: Job) -> JobRecord {
+    /// Where `job`'s MCAP log goes.
+    fn log_path(&self, job: Job) -> PathBuf {
+        let cell = &self.campaign.cells[job.cell];
+        let entry = &self.set.entries[job.episode];
+        let log_dir = self.campaign.out.join("mcap");
+        if self.single {
+            log_file_name(&log_dir, entry.episode.id())
+        } else {
+            log_file_name(
+                &log_dir.join(&cell.id).join(format!("seed_{}", job.seed)),
+                entry.episode.id(),
+            )
+        }
+    }
+
+    /// Runs `job`, once more on a fresh sim if the first sim died or hung. A storage fault is no result: it stops
+    /// the run (the only file an episode writes is its log).
+    fn run(&self, job: Job) -> Result<JobRecord, StorageStop> {
         let first = self.attempt(job);
         let retry = first
             .failure()
@@ -171,14 +184,41 @@ impl Plan<'_> {
             Some(_) => (self.attempt(job), 2),
             None => (first, 1),
         };
-        JobRecord {
+        if let Some(failure) = episode.failure().filter(|f| f.kind == FailureKind::Storage) {
+            return Err(StorageStop {
+                path: self.log_path(job),
+                message: failure.message.clone(),
+            });
+        }
+        Ok(JobRecord {
             cell_id: self.campaign.cells[job.cell].id.clone(),
             episode_index: self.set.entries[job.episode].index,
             seed: job.seed,
             attempts,
             retried_because: retry,
             episode,
+        })
+    }
+}
+
+/// A job that met a full or read-only file system: the file and the OS error.
+struct StorageStop {
+    path: PathBuf,
+    message: String,
+}
+
+/// A run-directory error, as a [`CampaignError::Storage`] when a full or read-only file system caused it.
+fn saving_error(error: RunDirError, kept: usize, out: &Path) -> CampaignError {
+    match error {
+        RunDirError::Io { path, source } if crate::storage::is_storage_fault(source.kind()) => {
+            CampaignError::Storage {
+                path,
+                message: source.to_string(),
+                kept,
+                out: out.to_path_buf(),
+            }
         }
+        other => other.into(),
     }
 }
 
@@ -317,12 +357,24 @@ pub fn run(
             if interrupt::requested() {
                 return ControlFlow::Break(());
             }
+            let record = match record {
+                Ok(record) => record,
+                Err(StorageStop { path, message }) => {
+                    record_error = Some(CampaignError::Storage {
+                        path,
+                        message,
+                        kept: dir.finished().len(),
+                        out: campaign.out.clone(),
+                    });
+                    return ControlFlow::Break(());
+                }
+            };
             run_now += 1;
             retried_now += usize::from(record.attempts > 1);
             sim_total += record.episode.sim_time_s;
             let last = record.clone();
             if let Err(e) = dir.record(record) {
-                record_error = Some(e);
+                record_error = Some(saving_error(e, dir.finished().len(), &campaign.out));
                 return ControlFlow::Break(());
             }
             on_progress(&Progress {
@@ -336,7 +388,7 @@ pub fn run(
         },
     );
     if let Some(e) = record_error {
-        return Err(e.into());
+        return Err(e);
     }
     let wall_time_s = started.elapsed().as_secs_f64();
     let per_wall = |x: f64| {
@@ -362,7 +414,11 @@ pub fn run(
         &jobs,
         dir.finished(),
         this_run,
-    )?;
+    )
+    .map_err(|e| match e {
+        CampaignError::RunDir(e) => saving_error(e, dir.finished().len(), &campaign.out),
+        other => other,
+    })?;
     if interrupt::requested() {
         return Err(CampaignError::Interrupted {
             done: kept + run_now,
@@ -374,4 +430,35 @@ pub fn run(
         summary,
         out: campaign.out.clone(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_or_read_only_disk_under_the_run_directory_is_a_storage_stop() {
+        let out = Path::new("/runs/x");
+        for errno in [libc::ENOSPC, libc::EROFS] {
+            let error = RunDirError::Io {
+                path: out.join("results.json.tmp"),
+                source: std::io::Error::from_raw_os_error(errno),
+            };
+            let text = saving_error(error, 4, out).to_string();
+            assert!(
+                text.contains("/runs/x/results.json.tmp")
+                    && text.contains("the 4 finished jobs")
+                    && text.contains("re-run the same command to resume"),
+                "{text}"
+            );
+        }
+        let other = RunDirError::Io {
+            path: out.join("episodes.jsonl"),
+            source: std::io::Error::from(std::io::ErrorKind::PermissionDenied),
+        };
+        assert!(matches!(
+            saving_error(other, 0, out),
+            CampaignError::RunDir(_)
+        ));
+    }
 }

@@ -31,11 +31,14 @@ pub enum FailureKind {
     Log,
     /// The metrics refused the episode's trace.
     Metrics,
+    /// The run's output could not be written: a full, over-quota or read-only file system. Never recorded: the run
+    /// stops at it, keeping what it recorded before, so a resumed run does the episode again.
+    Storage,
 }
 
 impl FailureKind {
     /// Every kind, in report order.
-    pub const ALL: [FailureKind; 10] = [
+    pub const ALL: [FailureKind; 11] = [
         FailureKind::Scene,
         FailureKind::Refused,
         FailureKind::SimStart,
@@ -46,6 +49,7 @@ impl FailureKind {
         FailureKind::Walker,
         FailureKind::Log,
         FailureKind::Metrics,
+        FailureKind::Storage,
     ];
 
     /// The serialized name (`"sim_died"`, …).
@@ -61,6 +65,7 @@ impl FailureKind {
             FailureKind::Walker => "walker",
             FailureKind::Log => "log",
             FailureKind::Metrics => "metrics",
+            FailureKind::Storage => "storage",
         }
     }
 

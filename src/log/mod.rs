@@ -61,7 +61,8 @@ pub use check::{validate_file, FileReport, PartialScan, TopicReport};
 pub use config::{ImageEncoding, LogConfig};
 pub use recover::{recover_file, Recovered};
 
-use writer::{Command, McapSink, Topic, WriterStats};
+pub use writer::error_chain;
+use writer::{Command, McapSink, Topic, WriterFailure, WriterStats};
 
 /// An episode-log failure.
 #[derive(Debug, thiserror::Error)]
@@ -128,6 +129,8 @@ pub enum LogError {
     WriterStopped {
         /// The writer's error.
         reason: String,
+        /// The OS error kind when the writer stopped on a full or read-only file system (see [`crate::storage`]).
+        storage_fault: Option<std::io::ErrorKind>,
     },
     /// The writer thread could not be started.
     #[error("cannot start the episode log writer thread: {0}")]
@@ -143,6 +146,17 @@ pub enum LogError {
         /// What is wrong.
         message: String,
     },
+}
+
+impl LogError {
+    /// The full, over-quota or read-only file system behind this error, if that is what it is: such a fault stops
+    /// the run instead of failing one episode (see [`crate::storage`]).
+    pub fn storage_fault(&self) -> Option<std::io::ErrorKind> {
+        match self {
+            LogError::WriterStopped { storage_fault, .. } => *storage_fault,
+            other => crate::storage::storage_fault_in(other),
+        }
+    }
 }
 
 /// What identifies an episode; written as the `episode` metadata record.
@@ -241,7 +255,7 @@ pub struct EpisodeLog {
     commands: Option<Sender<Command>>,
     thread: Option<JoinHandle<Result<WriterStats, LogError>>>,
     /// The writer's first error, as text, for the calls after it stopped.
-    failure: Arc<Mutex<Option<String>>>,
+    failure: Arc<Mutex<Option<WriterFailure>>>,
     /// When the next joint state is due (`None`: every call, `joint_state_rate_hz` ≤ 0).
     joint_schedule: Option<schedule::Every>,
 }
@@ -317,13 +331,16 @@ impl EpisodeLog {
         if sent {
             return Ok(());
         }
-        let reason = self
-            .failure
-            .lock()
-            .ok()
-            .and_then(|slot| slot.clone())
-            .unwrap_or_else(|| "the writer thread has exited".to_string());
-        Err(LogError::WriterStopped { reason })
+        Err(self.stopped())
+    }
+
+    /// The error later calls report once the writer thread stopped: its first error, if it had one.
+    fn stopped(&self) -> LogError {
+        let failure = self.failure.lock().ok().and_then(|slot| slot.clone());
+        LogError::WriterStopped {
+            storage_fault: failure.as_ref().and_then(|f| f.storage_fault),
+            reason: failure.map_or_else(|| "the writer thread has exited".to_string(), |f| f.text),
+        }
     }
 
     /// `/camera/rgb`, `/camera/depth` and `/camera/calibration` at sim time `t_ns`, all in frame `camera`.
@@ -451,12 +468,7 @@ impl EpisodeLog {
     pub fn flush(&self) -> Result<(), LogError> {
         let (done, answer) = crossbeam_channel::bounded(1);
         self.send(Command::Flush { done })?;
-        answer.recv().map_err(|_| {
-            let reason = self.failure.lock().ok().and_then(|slot| slot.clone());
-            LogError::WriterStopped {
-                reason: reason.unwrap_or_else(|| "the writer thread has exited".to_string()),
-            }
-        })
+        answer.recv().map_err(|_| self.stopped())
     }
 
     /// Writes the `metrics` metadata record, the summary and the footer, waits for the writer thread, and
@@ -478,6 +490,7 @@ impl EpisodeLog {
             None => {
                 return Err(LogError::WriterStopped {
                     reason: "already finished".to_string(),
+                    storage_fault: None,
                 })
             }
         };
@@ -518,12 +531,14 @@ mod tests {
     struct FailingOutput {
         inner: Cursor<Vec<u8>>,
         limit: u64,
+        /// The kind of the error writes fail with.
+        kind: std::io::ErrorKind,
     }
 
     impl Write for FailingOutput {
         fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
             if self.inner.position() + buf.len() as u64 > self.limit {
-                return Err(std::io::Error::other("disk full (test)"));
+                return Err(std::io::Error::new(self.kind, "disk full (test)"));
             }
             self.inner.write(buf)
         }
@@ -554,6 +569,7 @@ mod tests {
         let output = FailingOutput {
             inner: Cursor::new(Vec::new()),
             limit: 64 * 1024,
+            kind: std::io::ErrorKind::Other,
         };
         let sink = McapSink::new(output, &config, &[]).unwrap();
         let log = EpisodeLog::start(Path::new("memory.mcap"), sink, &config).unwrap();
@@ -571,7 +587,7 @@ mod tests {
         }
         let error = first_error.expect("the writer runs out of space and later calls say so");
         assert!(
-            matches!(&error, LogError::WriterStopped { reason } if reason.contains("disk full")),
+            matches!(&error, LogError::WriterStopped { reason, .. } if reason.contains("disk full")),
             "{error}"
         );
         let finished = log.finish(&BTreeMap::new());
@@ -579,5 +595,43 @@ mod tests {
             matches!(finished, Err(LogError::Mcap { .. })),
             "{finished:?}"
         );
+    }
+
+    /// An injected writer failure: the file system fills up (ENOSPC) or turns read-only (EROFS) mid-episode. The
+    /// error says so by type, in every call after it and in `finish`, so the run can stop instead of going on.
+    #[test]
+    fn a_full_or_read_only_file_system_is_a_typed_storage_fault() {
+        for kind in [
+            std::io::ErrorKind::StorageFull,
+            std::io::ErrorKind::ReadOnlyFilesystem,
+        ] {
+            let config = LogConfig {
+                chunk_size: 1024,
+                channel_capacity: 4,
+                ..LogConfig::default()
+            };
+            let output = FailingOutput {
+                inner: Cursor::new(Vec::new()),
+                limit: 16 * 1024,
+                kind,
+            };
+            let sink = McapSink::new(output, &config, &[]).unwrap();
+            let log = EpisodeLog::start(Path::new("memory.mcap"), sink, &config).unwrap();
+            let names = vec!["a".to_string()];
+            let error = (0..100_000u64)
+                .find_map(|tick| {
+                    let q = [(tick % 997) as f64 * 1e-3];
+                    log.joint_states(tick * 1_000_000, &names, &q, &q, &q).err()
+                })
+                .expect("the writer fails");
+            assert_eq!(error.storage_fault(), Some(kind), "{error}");
+            let finished = log.finish(&BTreeMap::new()).unwrap_err();
+            assert_eq!(finished.storage_fault(), Some(kind), "{finished}");
+        }
+        let other = LogError::Io {
+            context: "syncing",
+            source: std::io::Error::from(std::io::ErrorKind::InvalidInput),
+        };
+        assert_eq!(other.storage_fault(), None);
     }
 }

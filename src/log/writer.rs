@@ -466,7 +466,7 @@ impl<W: Output> McapSink<W> {
     pub(super) fn run(
         mut self,
         commands: Receiver<Command>,
-        failure: Arc<Mutex<Option<String>>>,
+        failure: Arc<Mutex<Option<WriterFailure>>>,
     ) -> Result<WriterStats, LogError> {
         let result = loop {
             match commands.recv() {
@@ -481,15 +481,27 @@ impl<W: Output> McapSink<W> {
         };
         if let Err(e) = &result {
             if let Ok(mut slot) = failure.lock() {
-                slot.get_or_insert_with(|| error_chain(e));
+                slot.get_or_insert_with(|| WriterFailure {
+                    text: error_chain(e),
+                    storage_fault: e.storage_fault(),
+                });
             }
         }
         result
     }
 }
 
+/// The writer thread's first error, kept for the calls made after it stopped.
+#[derive(Clone, Debug)]
+pub(super) struct WriterFailure {
+    /// The error and its causes, as text.
+    pub text: String,
+    /// Its storage fault, if it was one (typed, so the run can stop on it).
+    pub storage_fault: Option<std::io::ErrorKind>,
+}
+
 /// `error: cause: cause…`, so that the reason a later call reports names the OS error.
-fn error_chain(error: &dyn std::error::Error) -> String {
+pub fn error_chain(error: &dyn std::error::Error) -> String {
     let mut text = error.to_string();
     let mut source = error.source();
     while let Some(cause) = source {
