@@ -1,8 +1,8 @@
 //! Faults of a policy server are never a silent STOP: a refused connection refuses the run before it starts,
-//! naming the URL; a timeout, an HTTP error, a body that is not JSON and an unknown action code each end that
-//! episode as a `policy` error after the retries, with a message naming the URL and what came back, and the
-//! other episodes finish. A fault that a retry clears costs nothing. The faulty server is a scripted loopback
-//! HTTP server in this file (the client under test is the real one); the sim is real.
+//! naming the URL; a timeout, an HTTP error, a body that is not JSON, a body past the size cap and an unknown action
+//! code each end that episode as a `policy` error after the retries, with a message naming the URL and what came
+//! back, and the other episodes finish. A fault that a retry clears costs nothing. The faulty server is a scripted
+//! loopback HTTP server in this file (the client under test is the real one); the sim is real.
 
 mod common;
 
@@ -216,6 +216,18 @@ fn a_body_that_is_not_json_is_shown_by_its_first_200_bytes() {
         Answer::Reply(200, body),
         5.0,
         &["not JSON", "<html>xxx", "…"],
+    );
+}
+
+#[test]
+fn a_huge_reply_is_a_policy_error_naming_the_url_and_the_cap() {
+    // 2 MiB of JSON-looking text: refused by its announced length, never read into memory.
+    let body: &'static str = Box::leak(format!("[{}1]", "1,".repeat(1 << 20)).into_boxed_str());
+    first_episode_fails(
+        "huge",
+        Answer::Reply(200, body),
+        5.0,
+        &["larger than the 1048576 bytes", "2097155 bytes announced"],
     );
 }
 

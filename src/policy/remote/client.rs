@@ -15,6 +15,11 @@ pub const MAX_TIMEOUT_S: f64 = 86_400.0;
 /// Timeout of the reachability check before a run [s].
 const PROBE_TIMEOUT_S: f64 = 5.0;
 
+/// The largest reply body read from a server [bytes] (1 MiB). The protocols' replies are a few dozen bytes (a list of
+/// action codes); a server that answers with more (a wrong endpoint serving files, a stream without end) ends the
+/// request as [`RemoteError::ReplyTooLarge`] instead of filling memory.
+pub const MAX_REPLY_BYTES: u64 = 1 << 20;
+
 /// What one request carries besides the images.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RequestMeta<'a> {
@@ -149,7 +154,7 @@ impl ServerClient {
             .send()
             .map_err(transport)?;
         let status = response.status();
-        let body = response.bytes().map_err(transport)?;
+        let body = self.read_capped(response)?;
         if !status.is_success() {
             return Err(RemoteError::Status {
                 url: self.url.clone(),
@@ -158,6 +163,43 @@ impl ServerClient {
             });
         }
         self.protocol.parse_reply(&self.url, &body)
+    }
+}
+
+impl ServerClient {
+    /// The body of `response`, refused past [`MAX_REPLY_BYTES`]: by its announced length before reading, else once
+    /// one byte more than the cap has arrived.
+    fn read_capped(&self, response: reqwest::blocking::Response) -> Result<Vec<u8>, RemoteError> {
+        use std::io::Read as _;
+        let too_large = |size: String| RemoteError::ReplyTooLarge {
+            url: self.url.clone(),
+            cap_bytes: MAX_REPLY_BYTES,
+            size,
+        };
+        if let Some(length) = response.content_length().filter(|&n| n > MAX_REPLY_BYTES) {
+            return Err(too_large(format!("{length} bytes announced")));
+        }
+        let mut body = Vec::new();
+        response
+            .take(MAX_REPLY_BYTES + 1)
+            .read_to_end(&mut body)
+            .map_err(|e| {
+                if e.kind() == std::io::ErrorKind::TimedOut {
+                    RemoteError::Timeout {
+                        url: self.url.clone(),
+                        timeout_s: self.timeout_s,
+                    }
+                } else {
+                    RemoteError::Transport {
+                        url: self.url.clone(),
+                        message: format!("reading the reply: {e}"),
+                    }
+                }
+            })?;
+        if body.len() as u64 > MAX_REPLY_BYTES {
+            return Err(too_large("more".to_string()));
+        }
+        Ok(body)
     }
 }
 
@@ -217,6 +259,57 @@ mod tests {
         assert!(
             e.contains(&format!("{url}/eval_vln")) && e.contains("not reachable"),
             "{e}"
+        );
+    }
+
+    /// A server streaming a reply without a length, past the cap: refused once the cap is passed, naming URL and cap.
+    #[test]
+    fn an_endless_reply_is_cut_at_the_cap() {
+        use std::io::{BufRead, BufReader, Write};
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let url = format!("http://{}", listener.local_addr().unwrap());
+        std::thread::spawn(move || {
+            let Ok((stream, _)) = listener.accept() else {
+                return;
+            };
+            let mut reader = BufReader::new(stream.try_clone().unwrap());
+            let mut length = 0usize;
+            loop {
+                let mut line = String::new();
+                if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
+                    break;
+                }
+                if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
+                    length = v.trim().parse().unwrap_or(0);
+                }
+            }
+            let mut body = vec![0u8; length];
+            let _ = std::io::Read::read_exact(&mut reader, &mut body);
+            let mut stream = stream;
+            // No Content-Length: the body ends when the connection closes, which it would not for a long while.
+            let _ = stream.write_all(
+                b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nConnection: close\r\n\r\n",
+            );
+            let chunk = vec![b' '; 64 * 1024];
+            for _ in 0..(4 * MAX_REPLY_BYTES / chunk.len() as u64) {
+                if stream.write_all(&chunk).is_err() {
+                    break;
+                }
+            }
+        });
+        let client = ServerClient::new(&url, RemoteProtocol::Streamvln, 30.0).unwrap();
+        let meta = RequestMeta {
+            reset: true,
+            idx: 0,
+            instruction: "go",
+            episode_id: "1",
+        };
+        let e = client.decide(&meta, b"jpeg", None).unwrap_err();
+        assert!(matches!(e, RemoteError::ReplyTooLarge { .. }), "{e}");
+        let text = e.to_string();
+        assert!(
+            text.contains(&format!("{url}/eval_vln")) && text.contains("1048576 bytes"),
+            "{text}"
         );
     }
 }

@@ -39,6 +39,16 @@ pub enum RemoteError {
         /// The transport's message.
         message: String,
     },
+    /// A reply body larger than the client reads ([`super::client::MAX_REPLY_BYTES`]).
+    #[error("policy server {url} answered with a body larger than the {cap_bytes} bytes gaitgap reads ({size}); the protocols' replies are a few dozen bytes: check that --policy points at the policy endpoint")]
+    ReplyTooLarge {
+        /// The URL.
+        url: String,
+        /// The cap [bytes].
+        cap_bytes: u64,
+        /// What is known of its size (`5000000 bytes announced`, or `more`).
+        size: String,
+    },
     /// An HTTP status other than 2xx.
     #[error("policy server {url} answered HTTP {status}: {body}")]
     Status {
