@@ -5,12 +5,14 @@
 
 #[allow(unsafe_code)]
 pub mod affinity;
+pub mod divergence;
 pub mod error;
 pub mod interrupt;
 pub mod link;
 #[allow(unsafe_code)]
 pub mod process;
 pub mod segment;
+pub mod stale;
 
 pub use gaitgap_wire as wire;
 
