@@ -92,36 +92,34 @@ impl Policy for RemotePolicy {
             .camera
             .ok_or_else(|| self.failed(RemoteError::NoFrame.to_string()))?;
         let k = frame.intrinsics;
-        let encode_failed = |what: &'static str, message: String| {
-            self.failed(
-                RemoteError::Encode {
-                    url: url.clone(),
-                    what,
-                    message,
-                }
-                .to_string(),
+        let jpeg = encode::jpeg(&frame.rgb, k.width, k.height, self.config.jpeg_quality).map_err(
+            |message| {
+                self.failed(
+                    RemoteError::Encode {
+                        url: url.clone(),
+                        what: "JPEG",
+                        message,
+                    }
+                    .to_string(),
+                )
+            },
+        )?;
+        let depth = if self.config.protocol.sends_depth() {
+            Some(
+                encode::depth_png(&frame.depth_m, k.width, k.height).map_err(|message| {
+                    self.failed(
+                        RemoteError::Encode {
+                            url: url.clone(),
+                            what: "depth PNG",
+                            message,
+                        }
+                        .to_string(),
+                    )
+                })?,
             )
+        } else {
+            None
         };
-        // The depth PNG encodes on a second thread while this one writes the JPEG: the sim waits in lockstep
-        // during a decision, so a core is free, and the decision is the longer of the two rather than their sum.
-        let (jpeg, depth) = std::thread::scope(|scope| {
-            let depth = self
-                .config
-                .protocol
-                .sends_depth()
-                .then(|| scope.spawn(|| encode::depth_png(&frame.depth_m, k.width, k.height)));
-            let jpeg = encode::jpeg(&frame.rgb, k.width, k.height, self.config.jpeg_quality);
-            let depth = depth.map(|handle| {
-                handle
-                    .join()
-                    .unwrap_or_else(|_| Err("the depth PNG encoder panicked".to_string()))
-            });
-            (jpeg, depth)
-        });
-        let jpeg = jpeg.map_err(|message| encode_failed("JPEG", message))?;
-        let depth = depth
-            .transpose()
-            .map_err(|message| encode_failed("depth PNG", message))?;
         let meta = RequestMeta {
             reset: self.requests == 0,
             idx: self.requests,
