@@ -36,15 +36,7 @@ fn logged_eval(
             camera: Some(CameraConfig::preset(CameraPreset::R2rCe)),
             ..RecordConfig::default()
         }),
-        ..EvalConfig::new(
-            robot,
-            mode,
-            common::paths()
-                .scenes_dir()
-                .join("episodes")
-                .join("demo.json.gz"),
-            out.to_path_buf(),
-        )
+        ..EvalConfig::new(robot, mode, common::demo_episodes(), out.to_path_buf())
     };
     evaluate(&common::paths(), &config, &mut |_| {}).expect("evaluate");
     let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");

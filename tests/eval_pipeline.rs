@@ -15,13 +15,6 @@ use gaitgap::policy::PolicyKind;
 use gaitgap::scenegen::SceneLabels;
 use nalgebra::Point3;
 
-fn builtin_episodes() -> PathBuf {
-    common::paths()
-        .scenes_dir()
-        .join("episodes")
-        .join("demo.json.gz")
-}
-
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gaitgap-eval-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -65,7 +58,7 @@ fn oracle_in_flash_succeeds_on_every_builtin_episode() {
     let summary = run(&config(
         "h1",
         ExecutionMode::Flash,
-        &builtin_episodes(),
+        &common::demo_episodes(),
         &out,
         None,
     ));
@@ -106,7 +99,7 @@ fn assert_oracle_targets(robot: &str, min_sr: f64, max_fr: f64) {
         ..config(
             robot,
             ExecutionMode::ClosedLoop,
-            &builtin_episodes(),
+            &common::demo_episodes(),
             &out,
             None,
         )
@@ -137,7 +130,7 @@ fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
     let first = run(&config(
         "go2",
         ExecutionMode::ClosedLoop,
-        &builtin_episodes(),
+        &common::demo_episodes(),
         &a,
         Some(2),
     ));
@@ -145,7 +138,7 @@ fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
     let again = run(&config(
         "go2",
         ExecutionMode::ClosedLoop,
-        &builtin_episodes(),
+        &common::demo_episodes(),
         &a,
         Some(2),
     ));
@@ -160,7 +153,7 @@ fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
         ..config(
             "go2",
             ExecutionMode::ClosedLoop,
-            &builtin_episodes(),
+            &common::demo_episodes(),
             &b,
             Some(2),
         )
@@ -170,7 +163,7 @@ fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
     let more = run(&config(
         "go2",
         ExecutionMode::ClosedLoop,
-        &builtin_episodes(),
+        &common::demo_episodes(),
         &a,
         Some(3),
     ));
@@ -181,7 +174,7 @@ fn rerunning_resumes_and_the_same_command_gives_the_same_csv() {
         &config(
             "h1",
             ExecutionMode::ClosedLoop,
-            &builtin_episodes(),
+            &common::demo_episodes(),
             &a,
             Some(2),
         ),
@@ -222,7 +215,7 @@ fn matterport_episodes_fail_per_episode_with_scene_not_found() {
 #[test]
 fn infeasible_episodes_are_refused_one_by_one_and_the_others_run() {
     let dir = scratch("bad");
-    let loaded = load(builtin_episodes()).expect("built-in episodes");
+    let loaded = load(common::demo_episodes()).expect("built-in episodes");
     let good = &loaded.episodes[0];
     let rebuild = |start: Point3<f64>, goal: Point3<f64>, id: u64| {
         Episode::new_generated(
@@ -283,8 +276,8 @@ fn infeasible_episodes_are_refused_one_by_one_and_the_others_run() {
 /// where some scenes are not on disk. The built-in ground truth of the three goes beside it, so they are scored
 /// exactly as in the built-in file (episodes whose scene is missing need none).
 fn mixed_episode_file(dir: &Path) -> PathBuf {
-    let loaded = load(builtin_episodes()).expect("built-in episodes");
-    let truth = load_beside(builtin_episodes())
+    let loaded = load(common::demo_episodes()).expect("built-in episodes");
+    let truth = load_beside(common::demo_episodes())
         .expect("built-in ground truth")
         .expect("the built-in file has a ground truth");
     let first_three = loaded.episodes[..3].iter().map(|e| {
@@ -329,7 +322,7 @@ fn unresolvable_episodes_enter_no_mean_are_counted_by_kind_and_fail_a_strict_run
     let only_good = run(&config(
         "h1",
         ExecutionMode::Flash,
-        &builtin_episodes(),
+        &common::demo_episodes(),
         &dir.join("good"),
         Some(3),
     ));

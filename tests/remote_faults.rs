@@ -134,10 +134,7 @@ fn config(url: &str, out: &Path, timeout_s: f64) -> EvalConfig {
         ..EvalConfig::new(
             "go2",
             ExecutionMode::Flash,
-            common::paths()
-                .scenes_dir()
-                .join("episodes")
-                .join("demo.json.gz"),
+            common::demo_episodes(),
             out.to_path_buf(),
         )
     }
@@ -319,12 +316,7 @@ fn the_cli_refuses_a_missing_server_and_more_workers_than_servers() {
                 "1",
                 "--episodes",
             ])
-            .arg(
-                common::paths()
-                    .scenes_dir()
-                    .join("episodes")
-                    .join("demo.json.gz"),
-            )
+            .arg(common::demo_episodes())
             .arg("--out")
             .arg(&out)
             .args(extra)

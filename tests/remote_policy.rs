@@ -30,13 +30,6 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn builtin_episodes() -> PathBuf {
-    common::paths()
-        .scenes_dir()
-        .join("episodes")
-        .join("demo.json.gz")
-}
-
 fn records(out: &Path) -> Vec<JobRecord> {
     let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");
     let mut records: Vec<JobRecord> = text
@@ -66,7 +59,7 @@ fn remote_eval(
         limit: Some(limit),
         max_actions: 40,
         record,
-        ..EvalConfig::new(robot, mode, builtin_episodes(), out.to_path_buf())
+        ..EvalConfig::new(robot, mode, common::demo_episodes(), out.to_path_buf())
     }
 }
 
@@ -163,7 +156,7 @@ fn write_plans(dir: &Path, instructions: &[String]) -> (PathBuf, Vec<Vec<u8>>) {
 }
 
 fn instructions(n: usize) -> Vec<String> {
-    gaitgap::episodes::load(builtin_episodes())
+    gaitgap::episodes::load(common::demo_episodes())
         .expect("episodes")
         .episodes
         .iter()
@@ -367,7 +360,7 @@ fn the_oracles_flash_plan_replayed_over_http_succeeds_as_the_oracle() {
         ..EvalConfig::new(
             "h1",
             ExecutionMode::Flash,
-            builtin_episodes(),
+            common::demo_episodes(),
             oracle_out.clone(),
         )
     };

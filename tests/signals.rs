@@ -25,12 +25,7 @@ fn eval_command(out: &Path) -> Command {
     let mut command = Command::new(common::gaitgap_bin());
     command
         .args(["eval", "--robot", "h1", "--exec", "flash", "--episodes"])
-        .arg(
-            common::paths()
-                .scenes_dir()
-                .join("episodes")
-                .join("demo.json.gz"),
-        )
+        .arg(common::demo_episodes())
         .arg("--out")
         .arg(out)
         .args(["--limit", "6", "--workers", "1", "--log", "--json"])

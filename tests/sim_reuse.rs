@@ -66,15 +66,7 @@ fn config(
     EvalConfig {
         limit: Some(limit),
         max_actions,
-        ..EvalConfig::new(
-            robot,
-            mode,
-            common::paths()
-                .scenes_dir()
-                .join("episodes")
-                .join("demo.json.gz"),
-            out.to_path_buf(),
-        )
+        ..EvalConfig::new(robot, mode, common::demo_episodes(), out.to_path_buf())
     }
 }
 

@@ -18,12 +18,7 @@ fn scratch(name: &str) -> PathBuf {
 fn eval(out: &Path) -> Output {
     Command::new(common::gaitgap_bin())
         .args(["eval", "--robot", "h1", "--exec", "flash", "--episodes"])
-        .arg(
-            common::paths()
-                .scenes_dir()
-                .join("episodes")
-                .join("demo.json.gz"),
-        )
+        .arg(common::demo_episodes())
         .arg("--out")
         .arg(out)
         .args(["--limit", "3", "--workers", "1", "--log", "--json"])

@@ -559,8 +559,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_dead_writer_is_reported_by_later_calls_and_by_finish() {
+    /// A log in memory, small chunks, whose output fails with `kind` once `limit` bytes are written.
+    fn failing_log(limit: u64, kind: std::io::ErrorKind) -> EpisodeLog {
         let config = LogConfig {
             chunk_size: 1024,
             channel_capacity: 4,
@@ -568,11 +568,16 @@ mod tests {
         };
         let output = FailingOutput {
             inner: Cursor::new(Vec::new()),
-            limit: 64 * 1024,
-            kind: std::io::ErrorKind::Other,
+            limit,
+            kind,
         };
         let sink = McapSink::new(output, &config, &[]).unwrap();
-        let log = EpisodeLog::start(Path::new("memory.mcap"), sink, &config).unwrap();
+        EpisodeLog::start(Path::new("memory.mcap"), sink, &config).unwrap()
+    }
+
+    #[test]
+    fn a_dead_writer_is_reported_by_later_calls_and_by_finish() {
+        let log = failing_log(64 * 1024, std::io::ErrorKind::Other);
         let names = vec!["a".to_string()];
         let noise: Vec<f64> = (0..1000)
             .map(|i| ((i * 7919) % 1000) as f64 * 1e-3)
@@ -605,18 +610,7 @@ mod tests {
             std::io::ErrorKind::StorageFull,
             std::io::ErrorKind::ReadOnlyFilesystem,
         ] {
-            let config = LogConfig {
-                chunk_size: 1024,
-                channel_capacity: 4,
-                ..LogConfig::default()
-            };
-            let output = FailingOutput {
-                inner: Cursor::new(Vec::new()),
-                limit: 16 * 1024,
-                kind,
-            };
-            let sink = McapSink::new(output, &config, &[]).unwrap();
-            let log = EpisodeLog::start(Path::new("memory.mcap"), sink, &config).unwrap();
+            let log = failing_log(16 * 1024, kind);
             let names = vec!["a".to_string()];
             let error = (0..100_000u64)
                 .find_map(|tick| {

@@ -19,6 +19,11 @@ pub fn paths() -> ProjectPaths {
     paths
 }
 
+/// The built-in episode file (`scenes/episodes/demo.json.gz`).
+pub fn demo_episodes() -> PathBuf {
+    paths().scenes_dir().join("episodes").join("demo.json.gz")
+}
+
 /// Starts a session with default options for `robot`.
 pub fn session(robot: &str) -> Session {
     Session::start(&paths(), &SessionOptions::new(robot))

@@ -115,19 +115,7 @@ impl ServerClient {
         jpeg: &[u8],
         depth_png: Option<&[u8]>,
     ) -> Result<Vec<DiscreteAction>, RemoteError> {
-        let transport = |e: reqwest::Error| {
-            if e.is_timeout() {
-                RemoteError::Timeout {
-                    url: self.url.clone(),
-                    timeout_s: self.timeout_s,
-                }
-            } else {
-                RemoteError::Transport {
-                    url: self.url.clone(),
-                    message: describe(&e),
-                }
-            }
-        };
+        let transport = |e: reqwest::Error| self.transport_error(e.is_timeout(), describe(&e));
         let json = serde_json::to_string(meta).map_err(|e| RemoteError::Transport {
             url: self.url.clone(),
             message: e.to_string(),
@@ -167,6 +155,21 @@ impl ServerClient {
 }
 
 impl ServerClient {
+    /// A request that failed on the way: a timeout (`timed_out`), or a transport fault described by `message`.
+    fn transport_error(&self, timed_out: bool, message: String) -> RemoteError {
+        if timed_out {
+            RemoteError::Timeout {
+                url: self.url.clone(),
+                timeout_s: self.timeout_s,
+            }
+        } else {
+            RemoteError::Transport {
+                url: self.url.clone(),
+                message,
+            }
+        }
+    }
+
     /// The body of `response`, refused past [`MAX_REPLY_BYTES`]: by its announced length before reading, else once
     /// one byte more than the cap has arrived.
     fn read_capped(&self, response: reqwest::blocking::Response) -> Result<Vec<u8>, RemoteError> {
@@ -184,17 +187,10 @@ impl ServerClient {
             .take(MAX_REPLY_BYTES + 1)
             .read_to_end(&mut body)
             .map_err(|e| {
-                if e.kind() == std::io::ErrorKind::TimedOut {
-                    RemoteError::Timeout {
-                        url: self.url.clone(),
-                        timeout_s: self.timeout_s,
-                    }
-                } else {
-                    RemoteError::Transport {
-                        url: self.url.clone(),
-                        message: format!("reading the reply: {e}"),
-                    }
-                }
+                self.transport_error(
+                    e.kind() == std::io::ErrorKind::TimedOut,
+                    format!("reading the reply: {e}"),
+                )
             })?;
         if body.len() as u64 > MAX_REPLY_BYTES {
             return Err(too_large("more".to_string()));
