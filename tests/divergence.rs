@@ -8,7 +8,6 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use gaitgap::bridge::BridgeError;
-use gaitgap::campaign::JobRecord;
 use gaitgap::control::ExecutionMode;
 use gaitgap::episode::FailureKind;
 use gaitgap::episodes::{save, Episode};
@@ -107,12 +106,7 @@ fn a_diverged_episode_is_recorded_and_counted_and_the_run_goes_on() {
     );
     // The diverged episode enters no mean; the other one ran.
     assert_eq!(summary.aggregate.episodes, 1);
-    let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("resume log");
-    let mut records: Vec<JobRecord> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("record"))
-        .collect();
-    records.sort_by_key(|r| r.episode_index);
+    let records = common::job_records(&out);
     let failure = records[0].episode.failure().expect("episode 1 failed");
     assert_eq!(failure.kind, FailureKind::SimDiverged, "{failure}");
     assert!(failure.message.contains("diverged"), "{failure}");

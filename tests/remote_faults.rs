@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use gaitgap::campaign::{CampaignError, JobRecord};
+use gaitgap::campaign::CampaignError;
 use gaitgap::control::ExecutionMode;
 use gaitgap::episode::{FailureKind, TerminationReason};
 use gaitgap::eval::{evaluate, EvalConfig};
@@ -140,16 +140,6 @@ fn config(url: &str, out: &Path, timeout_s: f64) -> EvalConfig {
     }
 }
 
-fn records(out: &Path) -> Vec<JobRecord> {
-    let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");
-    let mut records: Vec<JobRecord> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("record"))
-        .collect();
-    records.sort_by_key(|r| r.episode_index);
-    records
-}
-
 /// The first episode meets `fault` on all three attempts; the second is answered STOP.
 fn first_episode_fails(name: &str, fault: Answer, timeout_s: f64, expect: &[&str]) {
     let server = ScriptedServer::start(vec![fault.clone(), fault.clone(), fault]);
@@ -161,7 +151,7 @@ fn first_episode_fails(name: &str, fault: Answer, timeout_s: f64, expect: &[&str
     )
     .unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(summary.errors.total, 1, "{name}");
-    let records = records(&out);
+    let records = common::job_records(&out);
     let failure = records[0]
         .episode
         .failure()
@@ -262,7 +252,7 @@ fn a_fault_that_a_retry_clears_costs_nothing() {
     )
     .expect("evaluate");
     assert_eq!(summary.errors.total, 0);
-    let records = records(&out);
+    let records = common::job_records(&out);
     assert_eq!(
         records[0].episode.actions, 2,
         "TURN_LEFT then the chunk's STOP"

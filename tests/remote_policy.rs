@@ -30,16 +30,6 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn records(out: &Path) -> Vec<JobRecord> {
-    let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");
-    let mut records: Vec<JobRecord> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("a resume-log line"))
-        .collect();
-    records.sort_by_key(|r| r.episode_index);
-    records
-}
-
 /// `limit` episodes of `robot` in `mode` into `out`, driven by the server at `url` speaking `protocol` and seeing
 /// `camera`.
 fn remote_eval(
@@ -199,8 +189,13 @@ fn check_protocol_on(robot: &str, protocol: RemoteProtocol, preset: CameraPreset
     );
     let summary =
         evaluate(&common::paths(), &config, &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
-    assert_eq!(summary.errors.total, 0, "{name}: {:?}", records(&out));
-    let records = records(&out);
+    assert_eq!(
+        summary.errors.total,
+        0,
+        "{name}: {:?}",
+        common::job_records(&out)
+    );
+    let records = common::job_records(&out);
     assert_eq!(records.len(), 2);
     // Episode 1: [1,2,3,1] | [1,0,2] → [1] (cut before 0) | [0] → STOP: 6 actions, 3 requests.
     // Episode 2: [2,1,3,1] | [0,1] → [] → STOP: 5 actions, 2 requests.
@@ -365,7 +360,7 @@ fn the_oracles_flash_plan_replayed_over_http_succeeds_as_the_oracle() {
         )
     };
     evaluate(&common::paths(), &oracle, &mut |_| {}).expect("oracle");
-    let oracle_records = records(&oracle_out);
+    let oracle_records = common::job_records(&oracle_out);
     let texts = instructions(limit);
     let plans: BTreeMap<&str, Vec<u8>> = texts
         .iter()
@@ -399,7 +394,7 @@ fn the_oracles_flash_plan_replayed_over_http_succeeds_as_the_oracle() {
     replay.max_actions = oracle.max_actions;
     let summary = evaluate(&common::paths(), &replay, &mut |_| {}).expect("replay");
     assert_eq!(summary.errors.total, 0);
-    let replay_records = records(&replay_out);
+    let replay_records = common::job_records(&replay_out);
     for (o, r) in oracle_records.iter().zip(&replay_records) {
         let (om, rm) = (
             o.episode.metrics().expect("oracle ran"),

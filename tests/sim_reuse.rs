@@ -7,7 +7,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use gaitgap::campaign::{FinishedEpisode, JobRecord};
+use gaitgap::campaign::FinishedEpisode;
 use gaitgap::control::ExecutionMode;
 use gaitgap::eval::{evaluate, EvalConfig};
 use gaitgap::recorder::RecordConfig;
@@ -29,13 +29,7 @@ struct Run {
 fn run(config: EvalConfig) -> Run {
     let out = config.out.clone();
     evaluate(&common::paths(), &config, &mut |_| {}).expect("evaluate");
-    let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");
-    let mut records: Vec<JobRecord> = text
-        .lines()
-        .map(|line| serde_json::from_str(line).expect("a resume-log line"))
-        .collect();
-    records.sort_by_key(|r| r.episode_index);
-    let episodes = records
+    let episodes = common::job_records(&out)
         .into_iter()
         .map(|r| FinishedEpisode {
             wall_time_s: 0.0,

@@ -2,9 +2,10 @@
 //! which builds the Python environment first.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use gaitgap::campaign::JobRecord;
 use gaitgap::paths::ProjectPaths;
 use gaitgap::session::{Session, SessionOptions};
 
@@ -22,6 +23,17 @@ pub fn paths() -> ProjectPaths {
 /// The built-in episode file (`scenes/episodes/demo.json.gz`).
 pub fn demo_episodes() -> PathBuf {
     paths().scenes_dir().join("episodes").join("demo.json.gz")
+}
+
+/// The finished jobs of run directory `out` (its resume log, `episodes.jsonl`), in episode-file order.
+pub fn job_records(out: &Path) -> Vec<JobRecord> {
+    let text = std::fs::read_to_string(out.join("episodes.jsonl")).expect("episodes.jsonl");
+    let mut records: Vec<JobRecord> = text
+        .lines()
+        .map(|line| serde_json::from_str(line).expect("a resume-log line"))
+        .collect();
+    records.sort_by_key(|r| r.episode_index);
+    records
 }
 
 /// Starts a session with default options for `robot`.
