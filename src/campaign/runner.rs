@@ -120,11 +120,19 @@ impl Plan<'_> {
             seed: job.seed,
             ..self.log_meta.clone()
         };
-        let built = match (&self.campaign.servers, self.campaign.settings.policy) {
-            (Some(servers), PolicyKind::Remote) => {
+        let built = match (
+            &self.campaign.factory,
+            &self.campaign.servers,
+            self.campaign.settings.policy,
+        ) {
+            (Some(factory), _, _) => match factory.build(planner, job.seed) {
+                Ok(policy) => Some(policy),
+                Err(e) => return failed(EpisodeFailure::new(FailureKind::Policy, e.to_string())),
+            },
+            (None, Some(servers), PolicyKind::Remote) => {
                 Some(Box::new(RemotePolicy::new(servers)) as Box<dyn Policy>)
             }
-            (_, kind) => kind.build(planner, job.seed),
+            (None, _, kind) => kind.build(planner, job.seed),
         };
         let Some(mut policy) = built else {
             return failed(EpisodeFailure::new(
@@ -257,6 +265,9 @@ fn validate(campaign: &Campaign) -> Result<(), CampaignError> {
     match (&campaign.servers, campaign.settings.policy) {
         (None, PolicyKind::Remote) => {
             return invalid("policy", "a remote policy needs at least one server URL".into())
+        }
+        (None, PolicyKind::Latentpilot) if campaign.factory.is_none() => {
+            return invalid("policy", "a LatentPilot policy needs its model (--model FILE)".into())
         }
         (Some(servers), _) if campaign.pool.workers > servers.len() => {
             return invalid(

@@ -89,6 +89,9 @@ pub struct Campaign {
     pub reuse_sims: bool,
     /// The policy servers of a remote policy (one per worker), checked before any job runs.
     pub servers: Option<std::sync::Arc<ServerPool>>,
+    /// Makes each episode's policy when it is built from something loaded once (a trained model, a data
+    /// collector); takes precedence over `settings.policy`'s built-in kind.
+    pub factory: Option<std::sync::Arc<dyn crate::policy::PolicyFactory>>,
     /// Run only this part of the jobs (default `None`: all of them).
     pub shard: Option<Shard>,
 }

@@ -32,6 +32,8 @@ pub struct EvalConfig {
     pub policy: PolicyKind,
     /// The servers of a remote policy, one per worker (default none).
     pub servers: Option<std::sync::Arc<ServerPool>>,
+    /// Makes each episode's policy from something loaded once, a trained model (default none).
+    pub factory: Option<std::sync::Arc<dyn crate::policy::PolicyFactory>>,
     /// Episode file (`.json` / `.json.gz`, R2R-CE layout).
     pub episodes: PathBuf,
     /// Output folder.
@@ -73,6 +75,9 @@ struct EvalIdentity {
     remote_protocol: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     remote_camera: Option<CameraConfig>,
+    /// A policy built from a loaded model: its file and digest (absent for the others).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    policy_model: Option<serde_json::Value>,
     episodes: String,
     seed: u64,
     metrics: MetricsConfig,
@@ -115,6 +120,7 @@ impl EvalConfig {
             mode,
             policy: PolicyKind::Oracle,
             servers: None,
+            factory: None,
             episodes,
             out,
             limit: None,
@@ -142,6 +148,14 @@ impl EvalConfig {
                 key: "campaign.json".into(),
                 message: format!("not the configuration of an eval: {e}"),
             })?;
+        if id.policy_model.is_some() {
+            return Err(CampaignError::Invalid {
+                key: "campaign.json".into(),
+                message:
+                    "shards of an eval with a learned model cannot be merged yet; run it unsharded"
+                        .into(),
+            });
+        }
         if let Some(protocol) = &id.remote_protocol {
             // The servers are not part of the identity, so the campaign cannot be rebuilt from it.
             return Err(CampaignError::Invalid {
@@ -174,6 +188,7 @@ impl EvalConfig {
                 .as_ref()
                 .map(|s| s.config().protocol.as_str().to_string()),
             remote_camera: self.servers.as_ref().map(|s| s.config().camera.clone()),
+            policy_model: self.factory.as_ref().map(|f| f.identity()),
             episodes: self.episodes.to_string_lossy().into_owned(),
             seed: self.seed,
             metrics: self.metrics,
@@ -211,6 +226,7 @@ impl EvalConfig {
             },
             reuse_sims: self.reuse_sims,
             servers: self.servers.clone(),
+            factory: self.factory.clone(),
             shard: self.shard,
         }
     }

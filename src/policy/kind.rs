@@ -19,6 +19,10 @@ pub enum PolicyKind {
     /// file.
     #[serde(skip_deserializing)]
     Remote,
+    /// A trained LatentPilot model in-process (`policy::latentpilot`): built from the campaign's policy factory
+    /// (`--model FILE`), never from a sweep file.
+    #[serde(skip_deserializing)]
+    Latentpilot,
 }
 
 /// The random baseline's STOP probability per decision.
@@ -32,13 +36,15 @@ impl PolicyKind {
             PolicyKind::Random => "random",
             PolicyKind::Forward => "forward",
             PolicyKind::Remote => "remote",
+            PolicyKind::Latentpilot => "latentpilot",
         }
     }
 
     /// A fresh policy of this kind: the oracle on `planner`; the random policy on `seed`, taking the episode's own
     /// stream of it at reset, so an episode's actions do not depend on which episodes ran before it (resumed, in
     /// parallel, or in another sweep cell). `None` for [`PolicyKind::Remote`], which needs a server
-    /// ([`super::remote::RemotePolicy::new`]).
+    /// ([`super::remote::RemotePolicy::new`]), and [`PolicyKind::Latentpilot`], which needs a model (a
+    /// [`super::PolicyFactory`]).
     pub fn build(self, planner: &GridPlanner, seed: u64) -> Option<Box<dyn Policy>> {
         match self {
             PolicyKind::Oracle => Some(Box::new(OraclePolicy::new(
@@ -47,7 +53,7 @@ impl PolicyKind {
             ))),
             PolicyKind::Random => Some(Box::new(RandomPolicy::new(seed, RANDOM_STOP_PROBABILITY))),
             PolicyKind::Forward => Some(Box::new(ForwardPolicy)),
-            PolicyKind::Remote => None,
+            PolicyKind::Remote | PolicyKind::Latentpilot => None,
         }
     }
 }

@@ -11,8 +11,10 @@
 //! Dependency rule: may import `control` (actions), `nav` (planning), `episodes` and `robot` (the camera's
 //! configuration and frames); never `bridge` or `session`.
 
+pub mod factory;
 pub mod forward;
 pub mod kind;
+pub mod latentpilot;
 pub mod oracle;
 pub mod random;
 pub mod remote;
@@ -22,6 +24,7 @@ use nalgebra::Point3;
 use crate::control::{DiscreteAction, Pose2};
 use crate::robot::{CameraConfig, CameraFrame};
 
+pub use factory::PolicyFactory;
 pub use forward::ForwardPolicy;
 pub use kind::PolicyKind;
 pub use oracle::{OracleConfig, OraclePolicy};

@@ -86,6 +86,7 @@ pub fn campaign_of(
         pool,
         reuse_sims: true,
         servers: None,
+        factory: None,
         shard,
     })
 }

@@ -187,6 +187,7 @@ pub fn config_of(args: &EvalArgs) -> anyhow::Result<EvalConfig> {
         mode: args.exec.mode(),
         policy: policy.kind,
         servers: policy.servers,
+        factory: policy.factory,
         episodes: args.episodes.clone(),
         out: args.out.clone(),
         limit: args.limit,

@@ -6,6 +6,7 @@ mod bench;
 mod bench_camera;
 mod bench_episode_start;
 mod bench_log;
+mod dataset;
 mod demo;
 mod eval;
 mod generate;
@@ -19,6 +20,7 @@ mod run_args;
 mod serve_policy;
 mod stand;
 mod sweep;
+mod train;
 mod view;
 mod walk;
 
@@ -58,6 +60,13 @@ enum Command {
     Demo(demo::DemoArgs),
     /// Noise sweep: a parameter grid × robots × episodes × seeds on parallel pairs (resumable), with plots.
     Sweep(sweep::SweepArgs),
+    /// Training data for learned policies (frames, expert actions, poses).
+    Dataset {
+        #[command(subcommand)]
+        which: dataset::DatasetCommand,
+    },
+    /// Train LatentPilot: imitation of the oracle with future privilege, then `--pilotloop` rounds.
+    Train(train::TrainArgs),
     /// Put the run directories of `eval|sweep … --shard K/N` runs together into the one a single run writes.
     Merge(merge::MergeArgs),
     /// Benchmarks.
@@ -112,6 +121,8 @@ fn main() {
         Command::Demo(args) => demo::run(&args),
         Command::Walk(args) => walk::walk(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Dataset { which } => dataset::run(&which),
+        Command::Train(args) => train::run_train(&args),
         Command::ServePolicy(args) => serve_policy::run(&args),
         Command::Scenes { which } => generate::scenes(&which),
         Command::Episodes { which } => generate::episodes(&which),

@@ -2,8 +2,9 @@
 
 use std::sync::Arc;
 
+use gaitgap::policy::latentpilot::{LatentPilotFactory, LatentPilotModel};
 use gaitgap::policy::remote::{RemoteConfig, RemoteProtocol, ServerPool};
-use gaitgap::policy::PolicyKind;
+use gaitgap::policy::{PolicyFactory, PolicyKind};
 use gaitgap::robot::{CameraConfig, CameraPreset};
 
 /// Wire protocol of a policy server.
@@ -27,7 +28,7 @@ impl ProtocolArg {
 /// Policy options.
 #[derive(clap::Args, Clone, Debug)]
 pub struct PolicyArgs {
-    /// Policy: `oracle`, `random`, `forward`, or a model server's URL (`http://HOST:PORT`); repeat the URL
+    /// Policy: `oracle`, `random`, `forward`, `latentpilot` (with --model), or a model server's URL (`http://HOST:PORT`); repeat the URL
     /// option once per server, one server per worker (each holds one episode at a time).
     #[arg(long = "policy", value_name = "NAME|URL", default_value = "oracle")]
     pub policy: Vec<String>,
@@ -43,12 +44,17 @@ pub struct PolicyArgs {
     /// Camera the policy server sees: `streamvln` (640×480, 79°) or `r2r-ce` (224×224, 90°).
     #[arg(long, value_name = "PRESET", default_value = "streamvln")]
     pub policy_camera: String,
+    /// A trained LatentPilot model (`.safetensors`, its `.json` configuration beside it) for `--policy
+    /// latentpilot`.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<std::path::PathBuf>,
 }
 
 /// The policy, and the servers when it is remote.
 pub struct PolicyChoice {
     pub kind: PolicyKind,
     pub servers: Option<Arc<ServerPool>>,
+    pub factory: Option<Arc<dyn PolicyFactory>>,
 }
 
 impl PolicyArgs {
@@ -66,14 +72,31 @@ impl PolicyArgs {
                 "oracle" => PolicyKind::Oracle,
                 "random" => PolicyKind::Random,
                 "forward" => PolicyKind::Forward,
+                "latentpilot" => PolicyKind::Latentpilot,
                 other => anyhow::bail!(
-                    "--policy {other}: unknown policy; use oracle, random, forward or a server URL \
-                     (http://HOST:PORT)"
+                    "--policy {other}: unknown policy; use oracle, random, forward, latentpilot or a server \
+                     URL (http://HOST:PORT)"
                 ),
+            };
+            let factory = match (kind, &self.model) {
+                (PolicyKind::Latentpilot, Some(model)) => {
+                    let loaded = LatentPilotModel::load(model)
+                        .map_err(|e| anyhow::anyhow!("--model: {e}"))?;
+                    Some(Arc::new(LatentPilotFactory::new(Arc::new(loaded))) as Arc<dyn PolicyFactory>)
+                }
+                (PolicyKind::Latentpilot, None) => anyhow::bail!(
+                    "--policy latentpilot needs --model FILE (a .safetensors written by `gaitgap train`)"
+                ),
+                (_, Some(model)) => anyhow::bail!(
+                    "--model {} is only for --policy latentpilot",
+                    model.display()
+                ),
+                (_, None) => None,
             };
             return Ok(PolicyChoice {
                 kind,
                 servers: None,
+                factory,
             });
         }
         if urls.len() != self.policy.len() {
@@ -100,6 +123,7 @@ impl PolicyArgs {
         Ok(PolicyChoice {
             kind: PolicyKind::Remote,
             servers: Some(ServerPool::new(config)?),
+            factory: None,
         })
     }
 }

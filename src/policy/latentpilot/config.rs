@@ -1,0 +1,94 @@
+//! The model's configuration: written as `<model>.json` beside `<model>.safetensors`.
+
+use serde::{Deserialize, Serialize};
+
+use super::error::{LatentPilotError, LatentPilotResult};
+
+/// Shape of a LatentPilot network. Every size is fixed when the model is created; the weights file holds exactly
+/// the tensors this configuration implies.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// Side of the square RGB input [px] (default 64). Must be a multiple of 16: the encoder halves it four times.
+    pub image_size: u32,
+    /// Horizontal field of view of the camera the model was trained with [deg] (default 90, R2R-CE's).
+    pub hfov_deg: f64,
+    /// Width of every token (default 64).
+    pub d_model: usize,
+    /// Transformer blocks (default 2).
+    pub layers: usize,
+    /// Attention heads; must divide `d_model` (default 4).
+    pub heads: usize,
+    /// Hidden width of each block's MLP, as a multiple of `d_model` (default 2).
+    pub mlp_ratio: usize,
+    /// Output channels of the first three convolutions (the fourth outputs `d_model`) (default 16, 32, 48).
+    pub conv_channels: [usize; 3],
+    /// Instruction tokens kept (longer instructions are cut at the end, shorter ones padded) (default 48).
+    pub max_instruction_tokens: usize,
+    /// Instruction vocabulary: `<pad>`, `<unk>`, then the training episodes' words sorted. A word not in it reads
+    /// as `<unk>`.
+    pub vocab: Vec<String>,
+}
+
+impl ModelConfig {
+    /// The default shape with `vocab`.
+    pub fn with_vocab(vocab: Vec<String>) -> ModelConfig {
+        ModelConfig {
+            image_size: 64,
+            hfov_deg: 90.0,
+            d_model: 64,
+            layers: 2,
+            heads: 4,
+            mlp_ratio: 2,
+            conv_channels: [16, 32, 48],
+            max_instruction_tokens: 48,
+            vocab,
+        }
+    }
+
+    /// Visual tokens per frame: the encoder's output grid, (image_size / 16)².
+    pub fn visual_tokens(&self) -> usize {
+        let side = self.image_size as usize / 16;
+        side * side
+    }
+
+    /// Tokens per decision: instruction, visual tokens, the Pilot slot and the action position.
+    pub fn sequence_len(&self) -> usize {
+        self.max_instruction_tokens + self.visual_tokens() + 2
+    }
+
+    /// Checks the sizes; `origin` names the file in the message.
+    pub fn validate(&self, origin: &std::path::Path) -> LatentPilotResult<()> {
+        let fail = |message: String| {
+            Err(LatentPilotError::Config {
+                path: origin.to_path_buf(),
+                message,
+            })
+        };
+        if self.image_size < 16 || !self.image_size.is_multiple_of(16) || self.image_size > 512 {
+            return fail(format!(
+                "image_size {} must be a multiple of 16 in 16..=512",
+                self.image_size
+            ));
+        }
+        if self.d_model == 0 || self.heads == 0 || !self.d_model.is_multiple_of(self.heads) {
+            return fail(format!(
+                "d_model {} must be a positive multiple of heads {}",
+                self.d_model, self.heads
+            ));
+        }
+        if self.layers == 0 || self.mlp_ratio == 0 || self.max_instruction_tokens == 0 {
+            return fail("layers, mlp_ratio and max_instruction_tokens must be at least 1".into());
+        }
+        if self.conv_channels.contains(&0) {
+            return fail("conv_channels must all be at least 1".into());
+        }
+        if self.vocab.len() < 2 || self.vocab[0] != "<pad>" || self.vocab[1] != "<unk>" {
+            return fail("vocab must start with \"<pad>\", \"<unk>\"".into());
+        }
+        if !(self.hfov_deg > 1.0 && self.hfov_deg < 170.0) {
+            return fail(format!("hfov_deg {} is outside (1, 170)", self.hfov_deg));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,169 @@
+//! Batches of training decisions: windows of consecutive decisions of one episode, whose frames are encoded once
+//! and give each decision its own frame, its privileged Pilot input (the next frame) and its Pilot target (the
+//! frame after that).
+
+use candle_core::{Device, Tensor};
+
+use super::config::LabelSource;
+use crate::dataset::Dataset;
+use crate::policy::latentpilot::{LatentPilotNet, LatentPilotResult, Tokenizer};
+use crate::rng::Rng;
+
+/// A dataset ready for batches: token ids per episode, the label of every row.
+#[derive(Debug)]
+pub struct TrainingSet {
+    /// The decisions.
+    pub data: Dataset,
+    /// Instruction token ids per episode (in `data.episodes` order).
+    pub tokens: Vec<Vec<u32>>,
+    /// Training label per row (VLN-CE action code).
+    pub labels: Vec<u8>,
+}
+
+/// One window: `len` decisions of episode `episode` from decision `start`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// Episode index in the dataset.
+    pub episode: usize,
+    /// First decision.
+    pub start: usize,
+    /// Decisions.
+    pub len: usize,
+}
+
+/// The tensors of one batch.
+#[derive(Debug)]
+pub struct Batch {
+    /// Every frame the batch needs, [M, 3, S, S].
+    pub frames: Tensor,
+    /// Instruction tokens per decision, [B, L].
+    pub tokens: Tensor,
+    /// Frame of each decision (into `frames`), [B].
+    pub own_frame: Tensor,
+    /// Pilot slot source of each decision: a frame index (its next frame, or its own at an episode's last
+    /// decision) or M for the placeholder z_0 (an episode's first decision), [B].
+    pub slot_source: Tensor,
+    /// Pilot target frame of each decision (two ahead; 0 where there is none), [B].
+    pub target_frame: Tensor,
+    /// 1 where the decision has a target two frames ahead, else 0, [B].
+    pub target_mask: Tensor,
+    /// Labels, [B] u32.
+    pub labels: Tensor,
+    /// Loss weight of each decision's label, [B].
+    pub weights: Tensor,
+}
+
+impl TrainingSet {
+    /// `data` with `tokenizer`'s ids and labels from `source`.
+    pub fn new(data: Dataset, tokenizer: &Tokenizer, source: LabelSource) -> TrainingSet {
+        let tokens = data
+            .episodes
+            .iter()
+            .map(|e| tokenizer.encode(&e.instruction))
+            .collect();
+        let labels = match source {
+            LabelSource::Expert => data.expert.clone(),
+            LabelSource::Executed => data.executed.clone(),
+        };
+        TrainingSet {
+            data,
+            tokens,
+            labels,
+        }
+    }
+
+    /// Decisions in all.
+    pub fn rows(&self) -> usize {
+        self.data.rows()
+    }
+
+    /// Every episode cut into windows of `window` decisions, in a seeded random order.
+    pub fn windows(&self, window: usize, rng: Option<&mut Rng>) -> Vec<Window> {
+        let mut all: Vec<Window> = self
+            .data
+            .episodes
+            .iter()
+            .enumerate()
+            .flat_map(|(episode, entry)| {
+                (0..entry.decisions)
+                    .step_by(window.max(1))
+                    .map(move |start| Window {
+                        episode,
+                        start,
+                        len: window.min(entry.decisions - start),
+                    })
+            })
+            .collect();
+        if let Some(rng) = rng {
+            rng.shuffle(&mut all);
+        }
+        all
+    }
+
+    /// The tensors of `windows`, STOP labels weighted `stop_weight`.
+    pub fn batch(
+        &self,
+        net: &LatentPilotNet,
+        windows: &[Window],
+        stop_weight: f32,
+    ) -> LatentPilotResult<Batch> {
+        let mut frame_rows: Vec<usize> = Vec::new();
+        let mut own = Vec::new();
+        let mut slot = Vec::new();
+        let mut target = Vec::new();
+        let mut mask = Vec::new();
+        let mut labels = Vec::new();
+        let mut weights = Vec::new();
+        let mut tokens: Vec<u32> = Vec::new();
+        // The placeholder's index is M, known only at the end: marked here, filled below.
+        const PLACEHOLDER: u32 = u32::MAX;
+        for w in windows {
+            let entry = &self.data.episodes[w.episode];
+            let frames_end = (w.start + w.len + 2).min(entry.decisions);
+            let base = frame_rows.len() as u32;
+            frame_rows.extend((w.start..frames_end).map(|t| entry.first_row + t));
+            for t in w.start..w.start + w.len {
+                let local = (t - w.start) as u32;
+                let row = entry.first_row + t;
+                own.push(base + local);
+                slot.push(if self.data.step[row] == 0 {
+                    PLACEHOLDER
+                } else if t + 1 < entry.decisions {
+                    base + local + 1
+                } else {
+                    base + local
+                });
+                let has_target = t + 2 < entry.decisions;
+                target.push(if has_target { base + local + 2 } else { 0 });
+                mask.push(if has_target { 1f32 } else { 0.0 });
+                let label = self.labels[row];
+                labels.push(u32::from(label));
+                weights.push(if label == 0 { stop_weight } else { 1.0 });
+                tokens.extend_from_slice(&self.tokens[w.episode]);
+            }
+        }
+        let m = frame_rows.len() as u32;
+        for s in &mut slot {
+            if *s == PLACEHOLDER {
+                *s = m;
+            }
+        }
+        let side = (self.data.image_size as usize).pow(2) * 3;
+        let mut rgb = Vec::with_capacity(frame_rows.len() * side);
+        for &row in &frame_rows {
+            rgb.extend_from_slice(self.data.frame(row));
+        }
+        let b = own.len();
+        let cpu = &Device::Cpu;
+        Ok(Batch {
+            frames: net.frames_tensor(&rgb, frame_rows.len())?,
+            tokens: net.tokens_tensor(&tokens, b)?,
+            own_frame: Tensor::from_vec(own, b, cpu)?,
+            slot_source: Tensor::from_vec(slot, b, cpu)?,
+            target_frame: Tensor::from_vec(target, b, cpu)?,
+            target_mask: Tensor::from_vec(mask, b, cpu)?,
+            labels: Tensor::from_vec(labels, b, cpu)?,
+            weights: Tensor::from_vec(weights, b, cpu)?,
+        })
+    }
+}

@@ -1,0 +1,234 @@
+//! `gaitgap train --config FILE`: the recipe as TOML. Paths are relative to the file's folder.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::adamw::AdamWConfig;
+use super::error::TrainError;
+
+/// Which action a decision is trained towards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LabelSource {
+    /// The action that was executed (the paper's "collected" action: the policy's own, or the expert's after a
+    /// takeover).
+    Executed,
+    /// The expert's action at every visited state (DAgger).
+    Expert,
+}
+
+/// The network's shape (the vocabulary comes from the training data, the image size from its frames).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelShape {
+    /// Token width (default 64).
+    pub d_model: usize,
+    /// Transformer blocks (default 2).
+    pub layers: usize,
+    /// Attention heads (default 4).
+    pub heads: usize,
+    /// MLP width as a multiple of `d_model` (default 2).
+    pub mlp_ratio: usize,
+    /// Channels of the first three convolutions (default 16, 32, 48).
+    pub conv_channels: [usize; 3],
+    /// Instruction tokens kept (default 48).
+    pub max_instruction_tokens: usize,
+}
+
+impl Default for ModelShape {
+    fn default() -> Self {
+        ModelShape {
+            d_model: 64,
+            layers: 2,
+            heads: 4,
+            mlp_ratio: 2,
+            conv_channels: [16, 32, 48],
+            max_instruction_tokens: 48,
+        }
+    }
+}
+
+/// PilotLoop: rounds of rollouts with expert takeover, aggregated and fine-tuned on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PilotLoopConfig {
+    /// Episodes rolled out each round (training scenes: the rollouts are training data).
+    pub episodes: PathBuf,
+    /// Their scene folder (every episode's scene must be in it).
+    pub scenes: Option<PathBuf>,
+    /// Distance from the reference path beyond which the expert drives [m] (default 1.5: half the 3 m success
+    /// radius, so an agent the expert hands back is still on a course that can succeed).
+    #[serde(default = "default_takeover_m")]
+    pub takeover_m: f64,
+    /// Fine-tuning epochs over the aggregated buffer per round (default 2).
+    #[serde(default = "default_round_epochs")]
+    pub epochs: usize,
+    /// Learning rate of the fine-tuning (default 5e-4).
+    #[serde(default = "default_round_lr")]
+    pub lr: f64,
+    /// Labels of the rollout decisions (default `expert`, DAgger; `executed` is the paper's rule).
+    #[serde(default = "default_round_labels")]
+    pub labels: LabelSource,
+    /// Only the first N episodes per round (default all).
+    pub limit: Option<usize>,
+}
+
+fn default_takeover_m() -> f64 {
+    1.5
+}
+fn default_round_epochs() -> usize {
+    2
+}
+fn default_round_lr() -> f64 {
+    5e-4
+}
+fn default_round_labels() -> LabelSource {
+    LabelSource::Expert
+}
+
+/// Closed-loop evaluation of a trained model (after training and after each PilotLoop round).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalSpec {
+    /// Episode file (unseen scenes).
+    pub episodes: PathBuf,
+    /// Only the first N episodes (default all).
+    pub limit: Option<usize>,
+    /// Robot (default `h1`; flash execution).
+    #[serde(default = "default_robot")]
+    pub robot: String,
+}
+
+fn default_robot() -> String {
+    "h1".into()
+}
+
+/// A training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Seed of the initial weights and of the batch order (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// Training dataset folders (`gaitgap dataset collect`).
+    pub train: Vec<PathBuf>,
+    /// Validation dataset folder (loss and accuracy after each epoch; default none).
+    pub val: Option<PathBuf>,
+    /// Output folder: checkpoint, `train_log.jsonl`, `model.safetensors` + `model.json`.
+    pub out: PathBuf,
+    /// Epochs of the imitation bootstrap (default 4).
+    #[serde(default = "default_epochs")]
+    pub epochs: usize,
+    /// Windows of consecutive decisions per batch (default 8).
+    #[serde(default = "default_windows")]
+    pub windows_per_batch: usize,
+    /// Decisions per window (default 8): a window's frames are encoded once and give both the privileged
+    /// inputs (t+1) and targets (t+2) of its decisions.
+    #[serde(default = "default_window")]
+    pub window: usize,
+    /// Weight λ of the Pilot loss (default 0.1, the paper's; 0 trains on the action loss alone).
+    #[serde(default = "default_lambda")]
+    pub lambda: f64,
+    /// Weight of STOP in the action loss (default 4: one STOP per ~40 decisions would otherwise be ignored).
+    #[serde(default = "default_stop_weight")]
+    pub stop_weight: f64,
+    /// Labels of the bootstrap data (default `expert`; identical to `executed` for oracle data).
+    #[serde(default = "default_labels")]
+    pub labels: LabelSource,
+    /// The network's shape.
+    #[serde(default)]
+    pub model: ModelShape,
+    /// The optimizer.
+    #[serde(default)]
+    pub optimizer: AdamWConfig,
+    /// PilotLoop (used with `--pilotloop ROUNDS`).
+    pub pilotloop: Option<PilotLoopConfig>,
+    /// Evaluation on unseen scenes after training and each round (default none).
+    pub eval: Option<EvalSpec>,
+}
+
+fn default_epochs() -> usize {
+    4
+}
+fn default_windows() -> usize {
+    8
+}
+fn default_window() -> usize {
+    8
+}
+fn default_lambda() -> f64 {
+    0.1
+}
+fn default_stop_weight() -> f64 {
+    4.0
+}
+fn default_labels() -> LabelSource {
+    LabelSource::Expert
+}
+
+impl TrainConfig {
+    /// Reads `path`; relative paths in it are resolved against its folder.
+    pub fn load(path: &Path) -> Result<TrainConfig, TrainError> {
+        let text = std::fs::read_to_string(path).map_err(|source| TrainError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut config: TrainConfig = toml::from_str(&text).map_err(|e| TrainError::Config {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let resolve = |p: &mut PathBuf| {
+            if p.is_relative() {
+                *p = base.join(&*p);
+            }
+        };
+        config.train.iter_mut().for_each(resolve);
+        config.val.iter_mut().for_each(resolve);
+        resolve(&mut config.out);
+        if let Some(loop_config) = &mut config.pilotloop {
+            resolve(&mut loop_config.episodes);
+            loop_config.scenes.iter_mut().for_each(resolve);
+        }
+        if let Some(eval) = &mut config.eval {
+            resolve(&mut eval.episodes);
+        }
+        config.validate(path)?;
+        Ok(config)
+    }
+
+    /// Checks ranges; `origin` names the file in the message.
+    pub fn validate(&self, origin: &Path) -> Result<(), TrainError> {
+        let fail = |message: String| {
+            Err(TrainError::Config {
+                path: origin.to_path_buf(),
+                message,
+            })
+        };
+        if self.train.is_empty() {
+            return fail("`train` needs at least one dataset folder".into());
+        }
+        if self.windows_per_batch == 0 || self.window == 0 {
+            return fail("`windows_per_batch` and `window` must be at least 1".into());
+        }
+        if !(self.lambda.is_finite() && self.lambda >= 0.0) {
+            return fail(format!("`lambda` {} must be >= 0", self.lambda));
+        }
+        if !(self.stop_weight.is_finite() && self.stop_weight > 0.0) {
+            return fail(format!("`stop_weight` {} must be > 0", self.stop_weight));
+        }
+        if !(self.optimizer.lr.is_finite() && self.optimizer.lr > 0.0) {
+            return fail(format!("`optimizer.lr` {} must be > 0", self.optimizer.lr));
+        }
+        if let Some(p) = &self.pilotloop {
+            if !(p.takeover_m.is_finite() && p.takeover_m > 0.0) {
+                return fail(format!(
+                    "`pilotloop.takeover_m` {} must be > 0 m",
+                    p.takeover_m
+                ));
+            }
+        }
+        Ok(())
+    }
+}
