@@ -415,3 +415,40 @@ impl Dataset {
         Ok(())
     }
 }
+
+/// Test data: `episodes` episodes of `decisions` decisions each with random frames and actions (STOP last).
+#[cfg(test)]
+pub fn synthetic(episodes: usize, decisions: usize, image_size: u32, seed: u64) -> Dataset {
+    let mut rng = crate::rng::Rng::from_seed(seed);
+    let mut data = Dataset {
+        image_size,
+        hfov_deg: 90.0,
+        ..Dataset::default()
+    };
+    let frame = (image_size as usize).pow(2) * 3;
+    for e in 0..episodes {
+        data.episodes.push(EpisodeEntry {
+            episode_id: e.to_string(),
+            scene_id: "synthetic".into(),
+            instruction: format!("walk past the sofa {e} and stop by the bed"),
+            shard: String::new(),
+            first_row: data.rows(),
+            decisions,
+            success: true,
+        });
+        for t in 0..decisions {
+            data.rgb.extend((0..frame).map(|_| rng.below(256) as u8));
+            data.step.push(t as u32);
+            data.pose.push([t as f32, 0.0, 0.0]);
+            let action = if t + 1 == decisions {
+                0
+            } else {
+                1 + rng.below(3) as u8
+            };
+            data.expert.push(action);
+            data.executed.push(action);
+            data.expert_drove.push(true);
+        }
+    }
+    data
+}

@@ -30,6 +30,12 @@ pub enum TrainError {
     /// An evaluation of the model failed.
     #[error(transparent)]
     Eval(#[from] crate::campaign::CampaignError),
+    /// Ctrl-C or SIGTERM: the last finished epoch is saved; running the same command again resumes from it.
+    #[error("interrupted; the last finished epoch is saved in {}: run the same command again to resume", out.display())]
+    Interrupted {
+        /// The run's folder.
+        out: PathBuf,
+    },
     /// The loss stopped being a number (a learning rate too high, or broken data).
     #[error("the loss became {loss} at epoch {epoch}, step {step}; lower optimizer.lr")]
     Diverged {

@@ -12,8 +12,10 @@ use crate::policy::latentpilot::LatentPilotNet;
 use crate::rng::Rng;
 
 /// What one run of epochs does.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct FitSettings {
+    /// The run's folder (named in an interruption's message).
+    pub out: std::path::PathBuf,
     /// Seed of the batch order.
     pub seed: u64,
     /// Stream of the batch order (the stage: 0 bootstrap, k round k), so each stage's order is its own.
@@ -82,6 +84,12 @@ pub fn run_epoch(
     let batches: Vec<&[Window]> = windows.chunks(settings.windows_per_batch.max(1)).collect();
     let (mut action_sum, mut pilot_sum, mut correct, mut count) = (0.0, 0.0, 0usize, 0usize);
     for (i, windows) in batches.iter().enumerate() {
+        if crate::bridge::interrupt::requested() {
+            // The epoch is abandoned: resuming repeats it from the last checkpoint, so the result is unchanged.
+            return Err(TrainError::Interrupted {
+                out: settings.out.clone(),
+            });
+        }
         let batch = set.batch(net, windows, settings.stop_weight as f32)?;
         let l = losses(net, &batch, settings.lambda)?;
         if !(l.action.is_finite() && l.pilot.is_finite()) {
@@ -172,4 +180,166 @@ pub fn snapshot(net: &LatentPilotNet) -> Result<Vec<(String, Tensor)>, TrainErro
         .iter()
         .map(|(name, var)| Ok((name.clone(), var.as_tensor().copy()?)))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::shard::synthetic;
+    use crate::policy::latentpilot::{vocabulary, ModelConfig, Tokenizer};
+    use crate::train::adamw::AdamWConfig;
+    use crate::train::config::LabelSource;
+
+    fn small_config(texts: &[String]) -> ModelConfig {
+        ModelConfig {
+            d_model: 32,
+            heads: 4,
+            max_instruction_tokens: 12,
+            conv_channels: [8, 8, 16],
+            ..ModelConfig::with_vocab(vocabulary(texts))
+        }
+    }
+
+    fn setup(seed: u64) -> (LatentPilotNet, TrainingSet) {
+        let data = synthetic(3, 9, 32, 5);
+        let texts: Vec<String> = data
+            .episodes
+            .iter()
+            .map(|e| e.instruction.clone())
+            .collect();
+        let config = ModelConfig {
+            image_size: 32,
+            ..small_config(&texts)
+        };
+        let tokenizer = Tokenizer::new(&config.vocab, config.max_instruction_tokens);
+        let net = LatentPilotNet::new(config, seed).expect("net");
+        (net, TrainingSet::new(data, &tokenizer, LabelSource::Expert))
+    }
+
+    fn settings() -> FitSettings {
+        FitSettings {
+            out: "unused".into(),
+            seed: 1,
+            stage: 0,
+            windows_per_batch: 4,
+            window: 4,
+            lambda: 0.1,
+            stop_weight: 4.0,
+        }
+    }
+
+    #[test]
+    fn every_parameter_gets_a_gradient_and_changes_after_one_step() {
+        let (net, set) = setup(3);
+        let windows = set.windows(4, None);
+        // Windows from the start of episodes (placeholder), the middle and the end (no t+2 target).
+        let batch = set.batch(&net, &windows, 4.0).expect("batch");
+        let l = losses(&net, &batch, 0.1).expect("losses");
+        let grads = l.total.backward().expect("backward");
+        let missing = parameters_without_gradient(&net, &grads).expect("check");
+        assert!(missing.is_empty(), "no gradient reached {missing:?}");
+        let before = snapshot(&net).expect("snapshot");
+        let config = AdamWConfig {
+            weight_decay: 0.0, // Decay alone would move every tensor; only the gradient may here.
+            ..AdamWConfig::default()
+        };
+        let mut adam = AdamW::new(net.params().vars(), config).expect("adam");
+        adam.step(&grads).expect("step");
+        for (name, old) in before {
+            let new = net.params().vars()[&name].as_tensor();
+            let moved = (new - &old)
+                .and_then(|d| d.abs()?.max_all()?.to_scalar::<f32>())
+                .expect("diff");
+            assert!(
+                moved > 0.0,
+                "parameter {name} did not change after one AdamW step"
+            );
+        }
+    }
+
+    #[test]
+    fn the_gradient_check_catches_a_fused_layer_norm() {
+        // candle-nn's fused layer norm has no backward pass: the weights upstream of it get no gradient, and no
+        // error says so. The check above must report them.
+        let mut params =
+            crate::policy::latentpilot::params::ParamStore::new(1, candle_core::Device::Cpu);
+        let first = crate::policy::latentpilot::layers::Linear::new(&mut params, "first", 4, 8)
+            .expect("linear");
+        let x =
+            Tensor::ones((2, 4), candle_core::DType::F32, &candle_core::Device::Cpu).expect("x");
+        let gain =
+            Tensor::ones(8, candle_core::DType::F32, &candle_core::Device::Cpu).expect("gain");
+        let bias =
+            Tensor::zeros(8, candle_core::DType::F32, &candle_core::Device::Cpu).expect("bias");
+        let hidden = first.forward(&x).expect("forward");
+        let normed = candle_nn::ops::layer_norm(&hidden, &gain, &bias, 1e-5).expect("fused");
+        let grads = normed
+            .sqr()
+            .and_then(|t| t.sum_all())
+            .and_then(|l| l.backward())
+            .expect("bw");
+        let cut: Vec<&String> = params
+            .vars()
+            .iter()
+            .filter(|(_, v)| grads.get(v.as_tensor()).is_none())
+            .map(|(n, _)| n)
+            .collect();
+        assert_eq!(
+            cut.len(),
+            2,
+            "the fused op no longer cuts gradients: {cut:?}"
+        );
+        // The hand-written layer norm passes them on.
+        let own =
+            crate::policy::latentpilot::layers::LayerNorm::new(&mut params, "own", 8).expect("ln");
+        let grads = own
+            .forward(&first.forward(&x).expect("forward"))
+            .and_then(|t| (t.sqr()? * 0.5)?.sum_all())
+            .and_then(|l| l.backward())
+            .expect("bw");
+        assert!(params
+            .vars()
+            .values()
+            .all(|v| grads.get(v.as_tensor()).is_some()));
+    }
+
+    #[test]
+    fn training_is_deterministic_for_a_seed() {
+        let weights = |seed: u64| {
+            let (net, set) = setup(seed);
+            let mut adam = AdamW::new(net.params().vars(), AdamWConfig::default()).expect("adam");
+            run_epoch(
+                &net,
+                &mut adam,
+                &set,
+                &settings(),
+                0,
+                &mut |_, _, _, _, _| {},
+            )
+            .expect("epoch");
+            snapshot(&net)
+                .expect("snapshot")
+                .into_iter()
+                .map(|(n, t)| {
+                    (
+                        n,
+                        t.flatten_all()
+                            .and_then(|t| t.to_vec1::<f32>())
+                            .expect("values"),
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let a = weights(9);
+        assert_eq!(
+            a,
+            weights(9),
+            "same seed, same data: the weights must be bit-identical"
+        );
+        assert_ne!(
+            a,
+            weights(10),
+            "a different seed must give different weights"
+        );
+    }
 }

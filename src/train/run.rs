@@ -221,17 +221,32 @@ fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
     })
 }
 
-fn checkpoint_paths(out: &Path) -> (PathBuf, PathBuf) {
+/// The checkpoint after `adam_steps` steps: weights and AdamW's moments. Named by the step count, so the files
+/// `state.json` points at are never the ones being written (a crash between the two writes loses nothing).
+fn checkpoint_paths(out: &Path, adam_steps: u64) -> (PathBuf, PathBuf) {
     (
-        out.join("checkpoint.safetensors"),
-        out.join("checkpoint_adam.safetensors"),
+        out.join(format!("checkpoint-{adam_steps}.safetensors")),
+        out.join(format!("checkpoint-{adam_steps}-adam.safetensors")),
     )
 }
 
 fn save_checkpoint(net: &LatentPilotNet, adam: &AdamW, out: &Path) -> Result<(), TrainError> {
-    let (weights, moments) = checkpoint_paths(out);
+    let (weights, moments) = checkpoint_paths(out, adam.steps());
     net.params().save(&weights)?;
     candle_core::safetensors::save(&adam.state(), &moments)?;
+    Ok(())
+}
+
+/// Removes the checkpoints other than the one after `keep` steps.
+fn remove_old_checkpoints(out: &Path, keep: u64) -> Result<(), TrainError> {
+    let (weights, moments) = checkpoint_paths(out, keep);
+    for entry in std::fs::read_dir(out).map_err(io(out))?.flatten() {
+        let path = entry.path();
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with("checkpoint-") && path != weights && path != moments {
+            std::fs::remove_file(&path).map_err(io(&path))?;
+        }
+    }
     Ok(())
 }
 
@@ -319,8 +334,8 @@ pub fn run(
     let tokenizer = Tokenizer::new(&model_config.vocab, model_config.max_instruction_tokens);
     let net = LatentPilotNet::new(model_config, config.seed)?;
     let mut adam = AdamW::new(net.params().vars(), config.optimizer)?;
-    let (weights, moments) = checkpoint_paths(out);
-    if state.adam_steps > 0 || !state.stages.is_empty() {
+    let (weights, moments) = checkpoint_paths(out, state.adam_steps);
+    if state.adam_steps > 0 {
         net.params().load(&weights)?;
         let tensors = candle_core::safetensors::load(&moments, &candle_core::Device::Cpu)?;
         adam.restore(&tensors, state.adam_steps, &moments)?;
@@ -389,6 +404,7 @@ pub fn run(
         };
         let set = stage_data(config, out, stage, &tokenizer)?;
         let fit = FitSettings {
+            out: out.clone(),
             seed: config.seed,
             stage: stage as u32,
             windows_per_batch: config.windows_per_batch,
@@ -437,6 +453,7 @@ pub fn run(
             state.epochs_done = epoch + 1;
             state.adam_steps = adam.steps();
             write_json(&state_path, &state)?;
+            remove_old_checkpoints(out, state.adam_steps)?;
             last = Some(stats);
         }
         let model_path = stage_model_path(out, stage);

@@ -187,3 +187,156 @@ fn failed(error: LatentPilotError) -> PolicyError {
         message: error.to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::latentpilot::{vocabulary, ModelConfig};
+    use crate::rng::Rng;
+
+    fn model(seed: u64) -> Arc<LatentPilotModel> {
+        let config = ModelConfig {
+            image_size: 32,
+            d_model: 32,
+            conv_channels: [8, 8, 16],
+            max_instruction_tokens: 10,
+            ..ModelConfig::with_vocab(vocabulary(&["go past the sofa and stop by the bed"]))
+        };
+        let net = LatentPilotNet::new(config, seed).expect("net");
+        Arc::new(LatentPilotModel::from_net(net, "test"))
+    }
+
+    fn frames(count: usize, seed: u64) -> Vec<Vec<u8>> {
+        let mut rng = Rng::from_seed(seed);
+        (0..count)
+            .map(|_| (0..32 * 32 * 3).map(|_| rng.below(256) as u8).collect())
+            .collect()
+    }
+
+    fn values(t: &Tensor) -> Vec<f32> {
+        t.flatten_all().and_then(|t| t.to_vec1()).expect("values")
+    }
+
+    /// Actions and the Pilot Token after each decision.
+    fn roll(policy: &mut LatentPilotPolicy, frames: &[Vec<u8>]) -> Vec<(DiscreteAction, Vec<f32>)> {
+        policy
+            .start("go past the sofa and stop by the bed")
+            .expect("start");
+        frames
+            .iter()
+            .map(|f| {
+                let action = policy.decide(f).expect("decide");
+                (action, values(policy.cache().read()))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_pilot_cache_carries_z_to_the_next_decision_and_resets_per_episode() {
+        let model = model(1);
+        let net = model.net();
+        let mut policy = LatentPilotPolicy::new(Arc::clone(&model));
+        let frames = frames(2, 4);
+        policy.start("go past the sofa").expect("start");
+        assert_eq!(policy.cache().writes(), 0);
+        assert_eq!(values(policy.cache().read()), values(net.placeholder()));
+        policy.decide(&frames[0]).expect("first");
+        let z1 = values(policy.cache().read());
+        // The second decision by hand, with z1 in the slot, gives the cache's next value.
+        let tokens = net
+            .tokens_tensor(
+                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
+                1,
+            )
+            .expect("tokens");
+        let visual = net
+            .encode(&net.frames_tensor(&frames[1], 1).expect("f"))
+            .expect("enc");
+        let slot = Tensor::from_vec(z1.clone(), (1, 32), &candle_core::Device::Cpu).expect("slot");
+        let by_hand = net.decide(&tokens, &visual, &slot).expect("decide");
+        policy.decide(&frames[1]).expect("second");
+        assert_eq!(values(policy.cache().read()), values(&by_hand.pilot));
+        assert_ne!(values(policy.cache().read()), z1);
+        // A new episode starts from z_0 again, and decides as the first episode did.
+        policy.start("go past the sofa").expect("restart");
+        assert_eq!(policy.cache().writes(), 0);
+        assert_eq!(values(policy.cache().read()), values(net.placeholder()));
+        policy.decide(&frames[0]).expect("first again");
+        assert_eq!(values(policy.cache().read()), z1);
+    }
+
+    #[test]
+    fn a_decision_never_depends_on_a_later_frame() {
+        let model = model(2);
+        let mut policy = LatentPilotPolicy::new(model);
+        let original = frames(8, 5);
+        let mut changed = original.clone();
+        for (t, replacement) in frames(4, 99).into_iter().enumerate() {
+            changed[4 + t] = replacement;
+        }
+        let a = roll(&mut policy, &original);
+        let b = roll(&mut policy, &changed);
+        assert_eq!(
+            a[..4],
+            b[..4],
+            "decisions 0..4 changed when only frames 4.. did"
+        );
+        assert_ne!(
+            a[4..],
+            b[4..],
+            "the later frames were not read at all (the test would prove nothing)"
+        );
+    }
+
+    #[test]
+    fn save_and_load_give_bit_identical_decisions() {
+        let model = model(3);
+        let dir = std::env::temp_dir().join(format!("gaitgap-lp-roundtrip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let weights = dir.join("model.safetensors");
+        model.net().save(&weights).expect("save");
+        let loaded = Arc::new(LatentPilotModel::load(&weights).expect("load"));
+        assert_eq!(loaded.net().config(), model.net().config());
+        let frames = frames(6, 7);
+        let a = roll(&mut LatentPilotPolicy::new(model), &frames);
+        let b = roll(&mut LatentPilotPolicy::new(loaded), &frames);
+        let bits = |r: &[(DiscreteAction, Vec<f32>)]| -> Vec<(DiscreteAction, Vec<u32>)> {
+            r.iter()
+                .map(|(a, z)| (*a, z.iter().map(|v| v.to_bits()).collect()))
+                .collect()
+        };
+        assert_eq!(bits(&a), bits(&b));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn weights_that_do_not_match_their_configuration_are_refused_with_the_tensor() {
+        let model = model(4);
+        let dir = std::env::temp_dir().join(format!("gaitgap-lp-mismatch-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let weights = dir.join("model.safetensors");
+        model.net().save(&weights).expect("save");
+        let config_path = crate::policy::latentpilot::model::config_path(&weights);
+        let text = std::fs::read_to_string(&config_path).expect("config");
+        std::fs::write(&config_path, text.replace("\"layers\": 2", "\"layers\": 3")).expect("edit");
+        let message = LatentPilotModel::load(&weights)
+            .expect_err("mismatch")
+            .to_string();
+        assert!(
+            message.contains("block2") && message.contains("model.safetensors"),
+            "{message}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_frame_of_another_size_is_refused_with_both_sizes() {
+        let mut policy = LatentPilotPolicy::new(model(5));
+        policy.start("stop").expect("start");
+        let message = policy
+            .decide(&[0u8; 16 * 16 * 3])
+            .expect_err("size")
+            .to_string();
+        assert!(message.contains("32x32"), "{message}");
+    }
+}

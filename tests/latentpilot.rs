@@ -1,0 +1,245 @@
+//! LatentPilot end to end with the real sim: record oracle demonstrations in flash, train a smoke model with the
+//! committed recipe's code path, evaluate it in-process, and resume a training interrupted by SIGINT to the same
+//! weights.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitgap-lp-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn gaitgap(args: &[&str]) -> std::process::Output {
+    Command::new(common::gaitgap_bin())
+        .args(args)
+        .output()
+        .expect("gaitgap runs")
+}
+
+fn text(output: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+/// Two demo episodes recorded once (32 px frames) for every test here.
+fn dataset() -> &'static Path {
+    static DATA: OnceLock<PathBuf> = OnceLock::new();
+    DATA.get_or_init(|| {
+        let out = scratch("data").join("train");
+        let episodes = common::demo_episodes();
+        let output = gaitgap(&[
+            "dataset",
+            "collect",
+            "--episodes",
+            episodes.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+            "--limit",
+            "2",
+            "--image-size",
+            "32",
+            "--workers",
+            "1",
+        ]);
+        assert!(output.status.success(), "{}", text(&output));
+        out
+    })
+}
+
+fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
+    let mut recipe = format!(
+        "seed = 5\ntrain = [\"{}\"]\nout = \"run\"\nepochs = {epochs}\nwindows_per_batch = 4\nwindow = 8\n\
+         [model]\nd_model = 32\nlayers = 1\nheads = 4\nconv_channels = [8, 16, 16]\nmax_instruction_tokens = 24\n",
+        dataset().display()
+    );
+    if eval {
+        recipe.push_str(&format!(
+            "[eval]\nepisodes = \"{}\"\nlimit = 1\n",
+            common::demo_episodes().display()
+        ));
+    }
+    let path = dir.join("recipe.toml");
+    std::fs::write(&path, recipe).expect("recipe");
+    path
+}
+
+#[test]
+fn recorded_decisions_match_the_oracle_run_and_a_smoke_model_trains_and_drives() {
+    let data = dataset();
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data.join("dataset.json")).expect("index"))
+            .expect("json");
+    let episodes = index["episodes"].as_array().expect("episodes");
+    assert_eq!(episodes.len(), 2, "{index}");
+    // One recorded decision per action the oracle took (its STOP included), in every episode.
+    let records = common::job_records(&data.join("run"));
+    for (entry, record) in episodes.iter().zip(&records) {
+        assert_eq!(entry["episode_id"], record.episode.episode_id.as_str());
+        assert_eq!(
+            entry["decisions"].as_u64(),
+            Some(record.episode.actions as u64)
+        );
+        assert!(entry["instruction"].as_str().is_some_and(|t| !t.is_empty()));
+    }
+    assert_eq!(index["image_size"], 32);
+
+    let dir = scratch("smoke");
+    let recipe = write_recipe(&dir, 2, true);
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(output.status.success(), "{}", text(&output));
+    let model = dir.join("run").join("model.safetensors");
+    assert!(model.is_file() && dir.join("run").join("model.json").is_file());
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("run").join("report.json")).expect("report"),
+    )
+    .expect("json");
+    assert_eq!(report[0]["eval"]["episodes"], 1, "{report}");
+    let log = std::fs::read_to_string(dir.join("run").join("train_log.jsonl")).expect("log");
+    assert_eq!(log.lines().count(), 2, "one line per epoch: {log}");
+
+    // The trained model drives the H1 in flash through `gaitgap eval`; its digest names it in campaign.json.
+    let out = dir.join("eval");
+    let episodes_file = common::demo_episodes();
+    let output = gaitgap(&[
+        "eval",
+        "--robot",
+        "h1",
+        "--exec",
+        "flash",
+        "--policy",
+        "latentpilot",
+        "--model",
+        model.to_str().expect("utf-8"),
+        "--episodes",
+        episodes_file.to_str().expect("utf-8"),
+        "--limit",
+        "1",
+        "--max-actions",
+        "60",
+        "--workers",
+        "1",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("results"))
+            .expect("json");
+    assert!(
+        results["policy_time"]["decisions"].as_u64() > Some(0),
+        "{results}"
+    );
+    let identity = std::fs::read_to_string(out.join("campaign.json")).expect("campaign.json");
+    assert!(identity.contains("sha256"), "{identity}");
+}
+
+#[test]
+fn bad_model_arguments_are_refused_with_what_to_do() {
+    let episodes = common::demo_episodes();
+    let episodes = episodes.to_str().expect("utf-8");
+    let dir = scratch("bad");
+    let out = dir.join("out");
+    let base = [
+        "eval",
+        "--robot",
+        "h1",
+        "--exec",
+        "flash",
+        "--episodes",
+        episodes,
+        "--out",
+    ];
+    let mut without_model: Vec<&str> = base.to_vec();
+    without_model.extend([out.to_str().expect("utf-8"), "--policy", "latentpilot"]);
+    let output = gaitgap(&without_model);
+    assert!(!output.status.success());
+    assert!(text(&output).contains("needs --model"), "{}", text(&output));
+
+    let missing = dir.join("missing.safetensors");
+    let mut missing_model = without_model.clone();
+    missing_model.extend(["--model", missing.to_str().expect("utf-8")]);
+    let output = gaitgap(&missing_model);
+    assert!(!output.status.success());
+    assert!(
+        text(&output).contains("missing.safetensors: No such file"),
+        "{}",
+        text(&output)
+    );
+
+    // A recipe naming a folder that holds no dataset says so, and how to make one.
+    let recipe = dir.join("recipe.toml");
+    std::fs::write(
+        &recipe,
+        format!("train = [\"{}\"]\nout = \"run\"\n", dir.display()),
+    )
+    .expect("recipe");
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(!output.status.success());
+    assert!(
+        text(&output).contains("dataset.json") && text(&output).contains("gaitgap dataset collect"),
+        "{}",
+        text(&output)
+    );
+}
+
+#[test]
+fn a_training_interrupted_by_sigint_resumes_to_bit_identical_weights() {
+    let straight = scratch("straight");
+    let recipe = write_recipe(&straight, 3, false);
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(output.status.success(), "{}", text(&output));
+
+    let resumed = scratch("resumed");
+    let recipe = write_recipe(&resumed, 3, false);
+    let mut child = Command::new(common::gaitgap_bin())
+        .args(["train", "--config", recipe.to_str().expect("utf-8")])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    // SIGINT as soon as the first epoch is saved: the second is cut short.
+    let state = resumed.join("run").join("state.json");
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while !std::fs::read_to_string(&state).is_ok_and(|s| s.contains("\"epochs_done\": 1")) {
+        assert!(Instant::now() < deadline, "the first epoch never finished");
+        assert!(
+            child.try_wait().expect("wait").is_none(),
+            "training ended before its first checkpoint"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().expect("wait");
+    let stopped_early = status.code() == Some(130);
+    let saved = std::fs::read_to_string(&state).expect("state");
+    if stopped_early {
+        assert!(!resumed.join("run").join("model.safetensors").exists());
+        assert!(
+            saved.contains("\"epochs_done\": 1") || saved.contains("\"epochs_done\": 2"),
+            "{saved}"
+        );
+    }
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(output.status.success(), "{}", text(&output));
+    let a = std::fs::read(straight.join("run").join("model.safetensors")).expect("straight model");
+    let b = std::fs::read(resumed.join("run").join("model.safetensors")).expect("resumed model");
+    assert!(
+        a == b,
+        "the resumed run's weights differ from the uninterrupted run's"
+    );
+    assert!(
+        stopped_early,
+        "the run finished before SIGINT reached it ({status}); resume was not exercised"
+    );
+}
