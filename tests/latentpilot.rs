@@ -57,6 +57,10 @@ fn dataset() -> &'static Path {
 }
 
 fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
+    write_recipe_with(dir, epochs, eval, "")
+}
+
+fn write_recipe_with(dir: &Path, epochs: usize, eval: bool, extra: &str) -> PathBuf {
     let mut recipe = format!(
         "seed = 5\ntrain = [\"{}\"]\nout = \"run\"\nepochs = {epochs}\nwindows_per_batch = 4\nwindow = 8\n\
          [model]\nd_model = 32\nlayers = 1\nheads = 4\nconv_channels = [8, 16, 16]\nmax_instruction_tokens = 24\n",
@@ -68,6 +72,7 @@ fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
             common::demo_episodes().display()
         ));
     }
+    recipe.push_str(extra);
     let path = dir.join("recipe.toml");
     std::fs::write(&path, recipe).expect("recipe");
     path
@@ -241,5 +246,53 @@ fn a_training_interrupted_by_sigint_resumes_to_bit_identical_weights() {
     assert!(
         stopped_early,
         "the run finished before SIGINT reached it ({status}); resume was not exercised"
+    );
+}
+
+#[test]
+fn a_pilotloop_round_rolls_out_with_takeover_aggregates_and_fine_tunes() {
+    let dir = scratch("loop");
+    let extra = format!(
+        "[pilotloop]\nepisodes = \"{}\"\nlimit = 2\nepochs = 1\ntakeover_m = 1.0\n",
+        common::demo_episodes().display()
+    );
+    let recipe = write_recipe_with(&dir, 1, true, &extra);
+    let output = gaitgap(&[
+        "train",
+        "--config",
+        recipe.to_str().expect("utf-8"),
+        "--pilotloop",
+        "1",
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let run = dir.join("run");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("report.json")).expect("report"))
+            .expect("json");
+    let round = &report[1];
+    assert_eq!(round["stage"], 1, "{report}");
+    let rollouts = &round["rollouts"];
+    assert_eq!(rollouts["episodes"], 2, "{report}");
+    // The round trains on the bootstrap data and its rollouts together.
+    let bootstrap = report[0]["decisions"].as_u64().expect("decisions");
+    assert_eq!(
+        round["decisions"].as_u64(),
+        Some(bootstrap + rollouts["decisions"].as_u64().expect("rollout decisions"))
+    );
+    // A barely trained policy strays: the expert takes over some of the decisions, not all.
+    let share = rollouts["takeover_share"].as_f64().expect("share");
+    assert!(share > 0.0 && share < 1.0, "takeover share {share}");
+    let index: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.join("round_1").join("data").join("dataset.json"))
+            .expect("index"),
+    )
+    .expect("json");
+    assert_eq!(index["driver"], "latentpilot+takeover");
+    assert_eq!(index["pilot_width"], 32);
+    assert!(run.join("round_1").join("pilot_pca.png").is_file());
+    assert!(run.join("pilotloop.png").is_file());
+    assert!(
+        rollouts["pilot_spread"]["tokens"].as_u64() > Some(0),
+        "{report}"
     );
 }

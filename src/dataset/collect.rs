@@ -158,6 +158,15 @@ pub fn collect(
         hfov_deg: config.hfov_deg,
         ..CameraConfig::default()
     };
+    if let Driver::Takeover { model, .. } = &config.driver {
+        let seen = model.camera();
+        if (seen.width, seen.hfov_deg) != (config.image_size, config.hfov_deg) {
+            return Err(DatasetError::Collect(format!(
+                "the rolled-out model sees {} px at {}°; record its rollouts with the same camera, not {} px at {}°",
+                seen.width, seen.hfov_deg, config.image_size, config.hfov_deg
+            )));
+        }
+    }
     camera
         .validate()
         .map_err(|e| DatasetError::Collect(format!("--image-size / --hfov: {e}")))?;

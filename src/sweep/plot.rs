@@ -135,19 +135,26 @@ fn draw(path: &Path, param: &str, cells: &[CellSummary]) -> Result<(), Box<dyn s
     Ok(())
 }
 
+/// Makes the committed font plotters' `sans-serif` (once per process); every PNG plot calls it first.
+pub fn register_font() -> Result<(), PlotError> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let registered = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if registered {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
 /// Writes `<dir>/<parameter>.png` for every swept parameter; returns the files.
 pub fn write_plots(
     dir: &Path,
     parameters: &[String],
     cells: &[CellSummary],
 ) -> Result<Vec<PathBuf>, PlotError> {
-    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let registered = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
-    });
-    if !registered {
-        return Err(PlotError::Font);
-    }
+    register_font()?;
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Draw {
         path: dir.to_path_buf(),
         message: e.to_string(),

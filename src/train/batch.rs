@@ -167,3 +167,78 @@ impl TrainingSet {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::shard::synthetic;
+    use crate::policy::latentpilot::{vocabulary, ModelConfig};
+
+    fn net_for(data: &Dataset) -> (LatentPilotNet, Tokenizer) {
+        let texts: Vec<String> = data
+            .episodes
+            .iter()
+            .map(|e| e.instruction.clone())
+            .collect();
+        let config = ModelConfig {
+            image_size: data.image_size,
+            d_model: 16,
+            heads: 2,
+            conv_channels: [4, 4, 8],
+            max_instruction_tokens: 12,
+            ..ModelConfig::with_vocab(vocabulary(&texts))
+        };
+        let tokenizer = Tokenizer::new(&config.vocab, 12);
+        (LatentPilotNet::new(config, 1).expect("net"), tokenizer)
+    }
+
+    #[test]
+    fn each_decision_gets_its_frame_the_next_as_slot_and_the_one_after_as_target() {
+        // One episode of 5 decisions in windows of 3: [0, 1, 2] and [3, 4].
+        let data = synthetic(1, 5, 16, 2);
+        let (net, tokenizer) = net_for(&data);
+        let set = TrainingSet::new(data, &tokenizer, LabelSource::Expert);
+        let windows = set.windows(3, None);
+        assert_eq!(
+            windows,
+            [
+                Window {
+                    episode: 0,
+                    start: 0,
+                    len: 3
+                },
+                Window {
+                    episode: 0,
+                    start: 3,
+                    len: 2
+                }
+            ]
+        );
+        let batch = set.batch(&net, &windows, 4.0).expect("batch");
+        // Frames: window 1 holds decisions 0..5 (its 3 + 2 ahead), window 2 holds 3..5: M = 7.
+        assert_eq!(batch.frames.dims()[0], 7);
+        let v = |t: &Tensor| t.to_vec1::<u32>().expect("u32");
+        assert_eq!(v(&batch.own_frame), [0, 1, 2, 5, 6]);
+        // Decision 0 reads the placeholder (index M = 7); decision 4, the last, its own frame.
+        assert_eq!(v(&batch.slot_source), [7, 2, 3, 6, 6]);
+        assert_eq!(v(&batch.target_frame), [2, 3, 4, 0, 0]);
+        assert_eq!(
+            batch.target_mask.to_vec1::<f32>().expect("mask"),
+            [1.0, 1.0, 1.0, 0.0, 0.0]
+        );
+        // The last decision is the STOP, weighted.
+        assert_eq!(v(&batch.labels)[4], 0);
+        assert_eq!(batch.weights.to_vec1::<f32>().expect("w")[4], 4.0);
+    }
+
+    #[test]
+    fn labels_come_from_the_expert_or_the_executed_column() {
+        let mut data = synthetic(1, 4, 16, 3);
+        data.executed = vec![2, 2, 2, 2];
+        let (_, tokenizer) = net_for(&data);
+        let expert = TrainingSet::new(data.clone(), &tokenizer, LabelSource::Expert);
+        let executed = TrainingSet::new(data.clone(), &tokenizer, LabelSource::Executed);
+        assert_eq!(expert.labels, data.expert);
+        assert_eq!(executed.labels, [2, 2, 2, 2]);
+    }
+}

@@ -14,6 +14,7 @@ pub mod config;
 pub mod error;
 pub mod fit;
 pub mod loss;
+pub mod plots;
 pub mod run;
 
 pub use config::{LabelSource, TrainConfig};

@@ -60,6 +60,8 @@ pub struct RolloutStats {
     pub disagreement: f64,
     /// SR [%] of the rollouts themselves (with takeovers).
     pub sr: f64,
+    /// The PCA of the rolled-out policy's Pilot Tokens (`round_k/pilot_pca.png`), if it could be drawn.
+    pub pilot_spread: Option<super::plots::PilotSpread>,
 }
 
 /// One finished stage.
@@ -367,7 +369,10 @@ pub fn run(
                     }
                     let previous =
                         Arc::new(LatentPilotModel::load(&stage_model_path(out, stage - 1))?);
+                    let camera = previous.camera();
                     let collect_config = CollectConfig {
+                        image_size: camera.width,
+                        hfov_deg: camera.hfov_deg,
                         scenes: loop_config.scenes.clone(),
                         driver: Driver::Takeover {
                             model: previous,
@@ -392,7 +397,21 @@ pub fn run(
                     .filter(|((e, x), drove)| !**drove && e != x)
                     .count();
                 let successes = data.episodes.iter().filter(|e| e.success).count();
+                let pca_path = out.join(format!("round_{stage}")).join("pilot_pca.png");
+                let title = format!(
+                    "Pilot Tokens, round {stage} rollouts of the stage {} model",
+                    stage - 1
+                );
+                let pilot_spread = super::plots::pilot_pca(
+                    &pca_path,
+                    &data.pilot,
+                    data.pilot_width,
+                    &data.executed,
+                    &title,
+                )
+                .ok();
                 rollouts = Some(RolloutStats {
+                    pilot_spread,
                     episodes: data.episodes.len(),
                     decisions: data.rows(),
                     takeover_share: taken as f64 / rows,
@@ -492,6 +511,13 @@ pub fn run(
     std::fs::copy(&config_source, &config_target).map_err(io(&config_target))?;
     let stages: Vec<StageResult> = state.stages.iter().take(rounds + 1).cloned().collect();
     write_json(&out.join("report.json"), &stages)?;
+    if stages.len() > 1 && stages.iter().all(|s| s.eval.is_some()) {
+        let curve = out.join("pilotloop.png");
+        super::plots::pilotloop_curve(&curve, &stages).map_err(|e| TrainError::Config {
+            path: curve.clone(),
+            message: e.to_string(),
+        })?;
+    }
     Ok(TrainReport {
         stages,
         model: final_model,
