@@ -158,7 +158,8 @@ mod tests {
 
     #[test]
     fn a_step_moves_by_the_learning_rate_and_keeps_no_graph() {
-        let var = Var::from_tensor(&Tensor::new(&[1.0f32, -2.0], &Device::Cpu).expect("t")).expect("var");
+        let var =
+            Var::from_tensor(&Tensor::new(&[1.0f32, -2.0], &Device::Cpu).expect("t")).expect("var");
         let vars = BTreeMap::from([("w".to_string(), var.clone())]);
         let config = AdamWConfig {
             weight_decay: 0.0,
@@ -166,13 +167,23 @@ mod tests {
         };
         let mut adam = AdamW::new(&vars, config).expect("adam");
         for _ in 0..3 {
-            let loss = var.as_tensor().sqr().and_then(|t| t.sum_all()).expect("loss");
+            let loss = var
+                .as_tensor()
+                .sqr()
+                .and_then(|t| t.sum_all())
+                .expect("loss");
             adam.step(&loss.backward().expect("grads")).expect("step");
         }
         // Adam's first steps move each weight by about lr against its gradient's sign.
         let w = var.as_tensor().to_vec1::<f32>().expect("w");
-        assert!((w[0] - (1.0 - 3e-3)).abs() < 1e-5 && (w[1] - (-2.0 + 3e-3)).abs() < 1e-5, "{w:?}");
-        assert!(adam.state().values().all(|t| !t.track_op()), "a moment keeps its op graph (a leak)");
+        assert!(
+            (w[0] - (1.0 - 3e-3)).abs() < 1e-5 && (w[1] - (-2.0 + 3e-3)).abs() < 1e-5,
+            "{w:?}"
+        );
+        assert!(
+            adam.state().values().all(|t| !t.track_op()),
+            "a moment keeps its op graph (a leak)"
+        );
         assert_eq!(adam.steps(), 3);
     }
 }

@@ -72,6 +72,14 @@ pub struct PilotLoopConfig {
     pub labels: LabelSource,
     /// Only the first N episodes per round (default all).
     pub limit: Option<usize>,
+    /// Action cap of a rollout (default 200: over twice an oracle episode of the built-in scenes; a policy that
+    /// wanders past it records only more of the same).
+    #[serde(default = "default_rollout_actions")]
+    pub max_actions: usize,
+}
+
+fn default_rollout_actions() -> usize {
+    200
 }
 
 fn default_takeover_m() -> f64 {

@@ -17,6 +17,13 @@ fn draw_error(path: &Path) -> impl Fn(String) -> PlotError + '_ {
     }
 }
 
+/// A plotted metric: name, colour, and its value with interval from a stage's evaluation.
+type Curve = (
+    &'static str,
+    RGBColor,
+    fn(&super::run::StageEval) -> (f64, [f64; 2]),
+);
+
 /// SR and SPL (VLN-CE, %) with 95 % intervals after each stage (0 = imitation bootstrap).
 pub fn pilotloop_curve(path: &Path, stages: &[StageResult]) -> Result<(), PlotError> {
     register_font()?;
@@ -45,11 +52,7 @@ pub fn pilotloop_curve(path: &Path, stages: &[StageResult]) -> Result<(), PlotEr
         .x_labels(points.len().max(2))
         .draw()
         .map_err(|e| fail(e.to_string()))?;
-    let series: [(
-        &str,
-        RGBColor,
-        fn(&super::run::StageEval) -> (f64, [f64; 2]),
-    ); 2] = [
+    let series: [Curve; 2] = [
         ("SR", BLUE, |e| (e.sr, e.sr_ci95)),
         ("SPL", RED, |e| {
             (e.spl, e.spl_ci95.unwrap_or([e.spl, e.spl]))

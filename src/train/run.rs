@@ -380,6 +380,7 @@ pub fn run(
                             reference_paths: Arc::new(reference_paths(&loop_config.episodes)?),
                         },
                         limit: loop_config.limit,
+                        max_actions: loop_config.max_actions,
                         workers,
                         successes_only: false,
                         ..CollectConfig::new(loop_config.episodes.clone(), data_dir.clone())

@@ -34,6 +34,9 @@ pub struct DemoArgs {
     /// Skip the remote row (an image-seeing policy served over HTTP on the H1).
     #[arg(long)]
     pub no_remote: bool,
+    /// Skip the learned row (the committed LatentPilot model, models/latentpilot, in flash).
+    #[arg(long)]
+    pub no_learned: bool,
     #[command(flatten)]
     pub run: RunArgs,
     #[command(flatten)]
@@ -104,6 +107,50 @@ fn remote_row(
     Ok(Row {
         embodiment: label,
         summary: summary?,
+    })
+}
+
+/// The committed model the learned row runs (trained by `models/latentpilot/recipe.sh`).
+const LEARNED_MODEL: &str = "models/latentpilot/model.safetensors";
+
+/// The learned row: the committed LatentPilot model on the built-in episodes in flash, in-process.
+fn learned_row(
+    args: &DemoArgs,
+    paths: &ProjectPaths,
+    episodes: &std::path::Path,
+    out: &std::path::Path,
+    record: Option<gaitgap::recorder::RecordConfig>,
+    workers: usize,
+) -> anyhow::Result<Row> {
+    use gaitgap::policy::latentpilot::{LatentPilotFactory, LatentPilotModel};
+    let label = "flash, LatentPilot (learned in-repo, sees RGB)".to_string();
+    if !args.json {
+        eprintln!("gaitgap demo: {label} …");
+    }
+    let weights = paths.root.join(LEARNED_MODEL);
+    let model = LatentPilotModel::load(&weights).map_err(|e| {
+        anyhow::anyhow!("the learned row's model: {e} (skip the row with --no-learned)")
+    })?;
+    let config = EvalConfig {
+        limit: args.limit,
+        policy: gaitgap::policy::PolicyKind::Latentpilot,
+        factory: Some(std::sync::Arc::new(LatentPilotFactory::new(
+            std::sync::Arc::new(model),
+        ))),
+        flash_collision: args.run.flash_collision(),
+        fall_check: args.run.fall_check(),
+        record,
+        workers,
+        ..EvalConfig::new(
+            "h1",
+            ExecutionMode::Flash,
+            episodes.to_path_buf(),
+            out.join("flash-latentpilot"),
+        )
+    };
+    Ok(Row {
+        embodiment: label,
+        summary: evaluate(paths, &config, &mut progress_lines(args.json))?,
     })
 }
 
@@ -188,6 +235,16 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             summary,
         });
     }
+    if !args.no_learned {
+        rows.push(learned_row(
+            args,
+            &paths,
+            &episodes,
+            &out,
+            record.clone(),
+            workers,
+        )?);
+    }
     if !args.no_remote {
         rows.push(remote_row(
             args,
@@ -229,10 +286,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             println!("{}: {warning}", row.embodiment);
         }
     }
-    for row in rows
-        .iter()
-        .filter(|r| r.summary.results.settings.remote_protocol.is_some())
-    {
+    for row in rows.iter().filter(|r| {
+        r.summary.results.settings.remote_protocol.is_some()
+            || r.summary.results.settings.policy == gaitgap::policy::PolicyKind::Latentpilot
+    }) {
         println!(
             "{}: {}",
             row.embodiment,
@@ -240,9 +297,14 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         );
     }
     println!(
-        "falls checked {}; results: {}/{{flash,go2,h1{}}}/results.json and episodes.csv",
+        "falls checked {}; results: {}/{{flash,go2,h1{}{}}}/results.json and episodes.csv",
         describe_fall_check(args.run.fall_check()),
         out.display(),
+        if args.no_learned {
+            ""
+        } else {
+            ",flash-latentpilot"
+        },
         if args.no_remote { "" } else { ",h1-remote" }
     );
     if !args.no_remote {
