@@ -66,6 +66,38 @@ pub struct EpochStats {
     pub decisions_per_s: f64,
 }
 
+/// Sums over an epoch's batches.
+#[derive(Default)]
+struct Tally {
+    action: f64,
+    pilot: f64,
+    correct: usize,
+    count: usize,
+    batches: usize,
+}
+
+impl Tally {
+    fn add(&mut self, l: &super::loss::Losses) {
+        self.action += l.action;
+        self.pilot += l.pilot;
+        self.correct += l.correct;
+        self.count += l.count;
+        self.batches += 1;
+    }
+
+    fn stats(&self, started: Instant) -> EpochStats {
+        let n = self.batches.max(1) as f64;
+        let wall_s = started.elapsed().as_secs_f64();
+        EpochStats {
+            action_loss: self.action / n,
+            pilot_loss: self.pilot / n,
+            accuracy: self.correct as f64 / self.count.max(1) as f64,
+            wall_s,
+            decisions_per_s: self.count as f64 / wall_s.max(1e-9),
+        }
+    }
+}
+
 /// Runs epoch `epoch` of a stage over `set`.
 pub fn run_epoch(
     net: &LatentPilotNet,
@@ -82,7 +114,7 @@ pub fn run_epoch(
     );
     let windows = set.windows(settings.window, Some(&mut rng));
     let batches: Vec<&[Window]> = windows.chunks(settings.windows_per_batch.max(1)).collect();
-    let (mut action_sum, mut pilot_sum, mut correct, mut count) = (0.0, 0.0, 0usize, 0usize);
+    let mut tally = Tally::default();
     for (i, windows) in batches.iter().enumerate() {
         if crate::bridge::interrupt::requested() {
             // The epoch is abandoned: resuming repeats it from the last checkpoint, so the result is unchanged.
@@ -101,28 +133,17 @@ pub fn run_epoch(
         }
         let grads = l.total.backward()?;
         adam.step(&grads)?;
-        action_sum += l.action;
-        pilot_sum += l.pilot;
-        correct += l.correct;
-        count += l.count;
-        let done = (i + 1) as f64;
+        tally.add(&l);
+        let done = tally.batches as f64;
         report(
             i + 1,
             batches.len(),
-            action_sum / done,
-            pilot_sum / done,
+            tally.action / done,
+            tally.pilot / done,
             started.elapsed().as_secs_f64(),
         );
     }
-    let n = batches.len().max(1) as f64;
-    let wall_s = started.elapsed().as_secs_f64();
-    Ok(EpochStats {
-        action_loss: action_sum / n,
-        pilot_loss: pilot_sum / n,
-        accuracy: correct as f64 / count.max(1) as f64,
-        wall_s,
-        decisions_per_s: count as f64 / wall_s.max(1e-9),
-    })
+    Ok(tally.stats(started))
 }
 
 /// Loss and accuracy on `set` without training (validation), in a fixed order.
@@ -133,26 +154,12 @@ pub fn score(
 ) -> Result<EpochStats, TrainError> {
     let started = Instant::now();
     let windows = set.windows(settings.window, None);
-    let (mut action_sum, mut pilot_sum, mut correct, mut count, mut batches) =
-        (0.0, 0.0, 0usize, 0usize, 0usize);
+    let mut tally = Tally::default();
     for windows in windows.chunks(settings.windows_per_batch.max(1)) {
         let batch = set.batch(net, windows, settings.stop_weight as f32)?;
-        let l = losses(net, &batch, settings.lambda)?;
-        action_sum += l.action;
-        pilot_sum += l.pilot;
-        correct += l.correct;
-        count += l.count;
-        batches += 1;
+        tally.add(&losses(net, &batch, settings.lambda)?);
     }
-    let n = batches.max(1) as f64;
-    let wall_s = started.elapsed().as_secs_f64();
-    Ok(EpochStats {
-        action_loss: action_sum / n,
-        pilot_loss: pilot_sum / n,
-        accuracy: correct as f64 / count.max(1) as f64,
-        wall_s,
-        decisions_per_s: count as f64 / wall_s.max(1e-9),
-    })
+    Ok(tally.stats(started))
 }
 
 /// Whether every parameter of `net` has a non-zero gradient in `grads` (the names of those that have none).

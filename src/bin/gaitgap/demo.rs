@@ -49,19 +49,31 @@ struct Row {
     summary: EvalSummary,
 }
 
+/// What every extra row of the demo runs with.
+struct RowSetup<'a> {
+    args: &'a DemoArgs,
+    paths: &'a ProjectPaths,
+    episodes: &'a std::path::Path,
+    out: &'a std::path::Path,
+    record: Option<gaitgap::recorder::RecordConfig>,
+    workers: usize,
+}
+
 /// The policy of the remote row: it sees the depth image (InternNav's protocol), so the whole remote path runs —
 /// render, PNG and JPEG encoding, HTTP, the kit's server, chunks — on a fresh clone without a model or a GPU.
 const REMOTE_POLICY: &str = "gaitgap_policy.examples:DepthExplorer";
 
 /// The remote row: the H1 driven by [`REMOTE_POLICY`] served by the kit on loopback, one server per worker.
-fn remote_row(
-    args: &DemoArgs,
-    paths: &ProjectPaths,
-    episodes: &std::path::Path,
-    out: &std::path::Path,
-    record: Option<gaitgap::recorder::RecordConfig>,
-    workers: usize,
-) -> anyhow::Result<Row> {
+fn remote_row(setup: &RowSetup<'_>) -> anyhow::Result<Row> {
+    let RowSetup {
+        args,
+        paths,
+        episodes,
+        out,
+        workers,
+        ..
+    } = *setup;
+    let record = setup.record.clone();
     use gaitgap::policy::remote::{RemoteConfig, RemoteProtocol, ServerPool};
     use gaitgap::robot::{CameraConfig, CameraPreset};
     let label = "H1, closed-loop, depth explorer over HTTP (not VLN)".to_string();
@@ -114,14 +126,16 @@ fn remote_row(
 const LEARNED_MODEL: &str = "models/latentpilot/model.safetensors";
 
 /// The learned row: the committed LatentPilot model on the built-in episodes in flash, in-process.
-fn learned_row(
-    args: &DemoArgs,
-    paths: &ProjectPaths,
-    episodes: &std::path::Path,
-    out: &std::path::Path,
-    record: Option<gaitgap::recorder::RecordConfig>,
-    workers: usize,
-) -> anyhow::Result<Row> {
+fn learned_row(setup: &RowSetup<'_>) -> anyhow::Result<Row> {
+    let RowSetup {
+        args,
+        paths,
+        episodes,
+        out,
+        workers,
+        ..
+    } = *setup;
+    let record = setup.record.clone();
     use gaitgap::policy::latentpilot::{LatentPilotFactory, LatentPilotModel};
     let label = "flash, LatentPilot (learned in-repo, sees RGB)".to_string();
     if !args.json {
@@ -235,25 +249,19 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             summary,
         });
     }
+    let setup = RowSetup {
+        args,
+        paths: &paths,
+        episodes: &episodes,
+        out: &out,
+        record: record.clone(),
+        workers,
+    };
     if !args.no_learned {
-        rows.push(learned_row(
-            args,
-            &paths,
-            &episodes,
-            &out,
-            record.clone(),
-            workers,
-        )?);
+        rows.push(learned_row(&setup)?);
     }
     if !args.no_remote {
-        rows.push(remote_row(
-            args,
-            &paths,
-            &episodes,
-            &out,
-            record.clone(),
-            workers,
-        )?);
+        rows.push(remote_row(&setup)?);
     }
     let mut errors = ErrorCounts::default();
     for row in &rows {
