@@ -196,6 +196,7 @@ impl Policy for RecordingPolicy {
                     .map_err(|e| failed(format!("reading the Pilot Token: {e}")))?;
                 let here = Point2::new(observation.pose.x, observation.pose.y);
                 if distance_to_path(here, &self.reference_path) > *takeover_m {
+                    learned.executed(expert);
                     (expert, true, pilot)
                 } else {
                     (own, false, pilot)

@@ -6,6 +6,7 @@ use candle_core::{Device, Tensor};
 
 use super::config::LabelSource;
 use crate::dataset::Dataset;
+use crate::policy::latentpilot::model::NO_PREVIOUS_ACTION;
 use crate::policy::latentpilot::{LatentPilotNet, LatentPilotResult, Tokenizer};
 use crate::rng::Rng;
 
@@ -51,6 +52,8 @@ pub struct Batch {
     pub labels: Tensor,
     /// Loss weight of each decision's label, [B].
     pub weights: Tensor,
+    /// The previous executed action of each decision ([`NO_PREVIOUS_ACTION`] at an episode's first), [B] u32.
+    pub previous: Tensor,
 }
 
 impl TrainingSet {
@@ -114,6 +117,7 @@ impl TrainingSet {
         let mut mask = Vec::new();
         let mut labels = Vec::new();
         let mut weights = Vec::new();
+        let mut previous = Vec::new();
         let mut tokens: Vec<u32> = Vec::new();
         // The placeholder's index is M, known only at the end: marked here, filled below.
         const PLACEHOLDER: u32 = u32::MAX;
@@ -139,6 +143,11 @@ impl TrainingSet {
                 let label = self.labels[row];
                 labels.push(u32::from(label));
                 weights.push(if label == 0 { stop_weight } else { 1.0 });
+                previous.push(if self.data.step[row] == 0 || row == 0 {
+                    NO_PREVIOUS_ACTION
+                } else {
+                    u32::from(self.data.executed[row - 1])
+                });
                 tokens.extend_from_slice(&self.tokens[w.episode]);
             }
         }
@@ -164,6 +173,7 @@ impl TrainingSet {
             target_mask: Tensor::from_vec(mask, b, cpu)?,
             labels: Tensor::from_vec(labels, b, cpu)?,
             weights: Tensor::from_vec(weights, b, cpu)?,
+            previous: Tensor::from_vec(previous, b, cpu)?,
         })
     }
 }
@@ -225,6 +235,18 @@ mod tests {
         assert_eq!(
             batch.target_mask.to_vec1::<f32>().expect("mask"),
             [1.0, 1.0, 1.0, 0.0, 0.0]
+        );
+        // Each decision reads the action executed before it; the first reads "none yet".
+        let executed: Vec<u32> = set.data.executed.iter().map(|&a| u32::from(a)).collect();
+        assert_eq!(
+            v(&batch.previous),
+            [
+                NO_PREVIOUS_ACTION,
+                executed[0],
+                executed[1],
+                executed[2],
+                executed[3]
+            ]
         );
         // The last decision is the STOP, weighted.
         assert_eq!(v(&batch.labels)[4], 0);

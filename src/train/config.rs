@@ -34,6 +34,8 @@ pub struct ModelShape {
     pub conv_channels: [usize; 3],
     /// Instruction tokens kept (default 48).
     pub max_instruction_tokens: usize,
+    /// Feed the previous executed action to the action position (default true).
+    pub previous_action: bool,
 }
 
 impl Default for ModelShape {
@@ -45,6 +47,7 @@ impl Default for ModelShape {
             mlp_ratio: 2,
             conv_channels: [16, 32, 48],
             max_instruction_tokens: 48,
+            previous_action: true,
         }
     }
 }

@@ -219,6 +219,7 @@ fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
         mlp_ratio: shape.mlp_ratio,
         conv_channels: shape.conv_channels,
         max_instruction_tokens: shape.max_instruction_tokens,
+        previous_action: shape.previous_action,
         vocab: vocabulary(&texts),
     })
 }

@@ -25,6 +25,10 @@ pub struct ModelConfig {
     pub conv_channels: [usize; 3],
     /// Instruction tokens kept (longer instructions are cut at the end, shorter ones padded) (default 48).
     pub max_instruction_tokens: usize,
+    /// The previous executed action (a learned embedding of STOP/FORWARD/LEFT/RIGHT, or of "none yet") is added
+    /// to the action position (default true; models written before it lack the key and read false).
+    #[serde(default)]
+    pub previous_action: bool,
     /// Instruction vocabulary: `<pad>`, `<unk>`, then the training episodes' words sorted. A word not in it reads
     /// as `<unk>`.
     pub vocab: Vec<String>,
@@ -42,6 +46,7 @@ impl ModelConfig {
             mlp_ratio: 2,
             conv_channels: [16, 32, 48],
             max_instruction_tokens: 48,
+            previous_action: true,
             vocab,
         }
     }

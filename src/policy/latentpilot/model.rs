@@ -34,6 +34,9 @@ pub fn action_index(action: DiscreteAction) -> u32 {
     }
 }
 
+/// The previous-action input of an episode's first decision ("none yet"), after the four action codes.
+pub const NO_PREVIOUS_ACTION: u32 = 4;
+
 /// The network and its parameters.
 #[derive(Debug)]
 pub struct LatentPilotNet {
@@ -46,6 +49,7 @@ pub struct LatentPilotNet {
     pilot_type: Tensor,
     placeholder: Tensor,
     action_query: Tensor,
+    previous_action: Option<Tensor>,
     blocks: Vec<Block>,
     final_norm: LayerNorm,
     action_head: Linear,
@@ -93,6 +97,15 @@ impl LatentPilotNet {
         let pilot_type = params.create("pilot.type", &[1, d], Init::Normal(0.02))?;
         let placeholder = params.create("pilot.placeholder", &[1, d], Init::Normal(0.02))?;
         let action_query = params.create("action.query", &[1, d], Init::Normal(0.02))?;
+        let previous_action = if config.previous_action {
+            Some(params.create(
+                "action.previous",
+                &[ACTIONS.len() + 1, d],
+                Init::Normal(0.02),
+            )?)
+        } else {
+            None
+        };
         let blocks = (0..config.layers)
             .map(|i| Block::new(&mut params, i, d, config.heads, config.mlp_ratio))
             .collect::<LatentPilotResult<Vec<_>>>()?;
@@ -110,6 +123,7 @@ impl LatentPilotNet {
             pilot_type,
             placeholder,
             action_query,
+            previous_action,
             blocks,
             final_norm,
             action_head,
@@ -190,12 +204,15 @@ impl LatentPilotNet {
     }
 
     /// F_θ, the action head and G_ψ for a batch: `tokens` [B, L] u32, `visual` [B, N_v, d] from
-    /// [`Self::encode`], `slot` [B, d] (z_{t−1}, the placeholder, or a privileged input in training).
+    /// [`Self::encode`], `slot` [B, d] (z_{t−1}, the placeholder, or a privileged input in training),
+    /// `previous` [B] u32 the previous executed action's code ([`NO_PREVIOUS_ACTION`] at an episode's first
+    /// decision; read only by a model configured with `previous_action`).
     pub fn decide(
         &self,
         tokens: &Tensor,
         visual: &Tensor,
         slot: &Tensor,
+        previous: &Tensor,
     ) -> LatentPilotResult<Decision> {
         let (batch, _) = tokens.dims2()?;
         let d = self.config.d_model;
@@ -207,6 +224,10 @@ impl LatentPilotNet {
         let visual = visual.broadcast_add(&self.visual_position)?;
         let slot = slot.unsqueeze(1)?.broadcast_add(&self.pilot_type)?;
         let query = self.action_query.unsqueeze(0)?.repeat((batch, 1, 1))?;
+        let query = match &self.previous_action {
+            Some(table) => (query + table.index_select(previous, 0)?.unsqueeze(1)?)?,
+            None => query,
+        };
         let mut x = Tensor::cat(&[&words, &visual, &slot, &query], 1)?;
         for block in &self.blocks {
             x = block.forward(&x, &self.mask)?;

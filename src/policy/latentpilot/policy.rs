@@ -7,7 +7,7 @@ use candle_core::Tensor;
 
 use super::cache::PilotCache;
 use super::error::{LatentPilotError, LatentPilotResult};
-use super::model::{argmax_rows, LatentPilotNet, ACTIONS};
+use super::model::{action_index, argmax_rows, LatentPilotNet, ACTIONS, NO_PREVIOUS_ACTION};
 use super::tokens::Tokenizer;
 use crate::control::DiscreteAction;
 use crate::nav::GridPlanner;
@@ -103,6 +103,7 @@ pub struct LatentPilotPolicy {
     sensors: SensorRequest,
     cache: PilotCache,
     tokens: Option<Tensor>,
+    previous: u32,
 }
 
 impl LatentPilotPolicy {
@@ -118,6 +119,7 @@ impl LatentPilotPolicy {
             },
             cache: PilotCache::new(model.net.placeholder().clone()),
             tokens: None,
+            previous: NO_PREVIOUS_ACTION,
             model,
         }
     }
@@ -127,6 +129,7 @@ impl LatentPilotPolicy {
         let ids = self.tokenizer.encode(instruction);
         self.tokens = Some(self.model.net.tokens_tensor(&ids, 1)?);
         self.cache.reset();
+        self.previous = NO_PREVIOUS_ACTION;
         Ok(())
     }
 
@@ -139,10 +142,19 @@ impl LatentPilotPolicy {
         let net = &self.model.net;
         let frames = net.frames_tensor(rgb, 1)?;
         let visual = net.encode(&frames)?;
-        let decision = net.decide(tokens, &visual, self.cache.read())?;
+        let previous = Tensor::new(&[self.previous], &candle_core::Device::Cpu)?;
+        let decision = net.decide(tokens, &visual, self.cache.read(), &previous)?;
         self.cache.write(&decision.pilot);
         let index = argmax_rows(&decision.logits)?.first().copied().unwrap_or(0);
-        Ok(ACTIONS[index as usize % ACTIONS.len()])
+        let action = ACTIONS[index as usize % ACTIONS.len()];
+        self.previous = action_index(action);
+        Ok(action)
+    }
+
+    /// Tells the policy that `action` was executed instead of its own choice (an expert takeover), so its next
+    /// decision reads the action that really happened.
+    pub fn executed(&mut self, action: DiscreteAction) {
+        self.previous = action_index(action);
     }
 
     /// The PilotCache (z_t after the last decision).
@@ -240,7 +252,7 @@ mod tests {
         policy.start("go past the sofa").expect("start");
         assert_eq!(policy.cache().writes(), 0);
         assert_eq!(values(policy.cache().read()), values(net.placeholder()));
-        policy.decide(&frames[0]).expect("first");
+        let first = policy.decide(&frames[0]).expect("first");
         let z1 = values(policy.cache().read());
         // The second decision by hand, with z1 in the slot, gives the cache's next value.
         let tokens = net
@@ -253,7 +265,11 @@ mod tests {
             .encode(&net.frames_tensor(&frames[1], 1).expect("f"))
             .expect("enc");
         let slot = Tensor::from_vec(z1.clone(), (1, 32), &candle_core::Device::Cpu).expect("slot");
-        let by_hand = net.decide(&tokens, &visual, &slot).expect("decide");
+        let previous =
+            Tensor::new(&[action_index(first)], &candle_core::Device::Cpu).expect("prev");
+        let by_hand = net
+            .decide(&tokens, &visual, &slot, &previous)
+            .expect("decide");
         policy.decide(&frames[1]).expect("second");
         assert_eq!(values(policy.cache().read()), values(&by_hand.pilot));
         assert_ne!(values(policy.cache().read()), z1);
