@@ -3,10 +3,11 @@
 # seed), oracle demonstrations of the training and validation splits, the imitation bootstrap, PilotLoop rounds
 # and an evaluation on the unseen test scenes after each stage. Everything goes to runs/latentpilot/; the final
 # model is copied here (model.safetensors + model.json, with report.json and train_log.jsonl beside it).
-#   models/latentpilot/recipe.sh [ROUNDS]     (default 3 PilotLoop rounds; re-running resumes)
+#   models/latentpilot/recipe.sh [ROUNDS]     (default 0 PilotLoop rounds: the committed model is the bootstrap;
+#                                              a round did not raise SR in our measurement, see README)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-rounds="${1:-3}"
+rounds="${1:-0}"
 work="$root/runs/latentpilot"
 g="$root/gaitgap"
 mkdir -p "$work"
