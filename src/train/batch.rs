@@ -59,15 +59,21 @@ pub struct Batch {
 impl TrainingSet {
     /// `data` with `tokenizer`'s ids and labels from `source`.
     pub fn new(data: Dataset, tokenizer: &Tokenizer, source: LabelSource) -> TrainingSet {
+        let labels = match source {
+            LabelSource::Expert => data.expert.clone(),
+            LabelSource::Executed => data.executed.clone(),
+        };
+        TrainingSet::with_labels(data, tokenizer, labels)
+    }
+
+    /// `data` with `tokenizer`'s ids and one label per row (an aggregated buffer whose parts take their labels
+    /// from different columns).
+    pub fn with_labels(data: Dataset, tokenizer: &Tokenizer, labels: Vec<u8>) -> TrainingSet {
         let tokens = data
             .episodes
             .iter()
             .map(|e| tokenizer.encode(&e.instruction))
             .collect();
-        let labels = match source {
-            LabelSource::Expert => data.expert.clone(),
-            LabelSource::Executed => data.executed.clone(),
-        };
         TrainingSet {
             data,
             tokens,

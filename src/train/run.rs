@@ -175,9 +175,7 @@ fn stage_data(
     for round in 1..=stage {
         add(&round_data_dir(out, round), loop_labels)?;
     }
-    let mut set = TrainingSet::new(data, tokenizer, LabelSource::Expert);
-    set.labels = labels;
-    Ok(set)
+    Ok(TrainingSet::with_labels(data, tokenizer, labels))
 }
 
 fn round_data_dir(out: &Path, round: usize) -> PathBuf {
@@ -358,8 +356,8 @@ pub fn run(
         }
         let stage_started = Instant::now();
         let mut rollouts = None;
-        let (epochs, settings) = match (stage, &config.pilotloop) {
-            (0, _) | (_, None) => (config.epochs, config.lambda),
+        let epochs = match (stage, &config.pilotloop) {
+            (0, _) | (_, None) => config.epochs,
             (_, Some(loop_config)) => {
                 adam.set_lr(loop_config.lr);
                 let data_dir = round_data_dir(out, stage);
@@ -420,7 +418,7 @@ pub fn run(
                     disagreement: own_differs as f64 / rows,
                     sr: 100.0 * successes as f64 / data.episodes.len().max(1) as f64,
                 });
-                (loop_config.epochs, config.lambda)
+                loop_config.epochs
             }
         };
         let set = stage_data(config, out, stage, &tokenizer)?;
@@ -430,7 +428,7 @@ pub fn run(
             stage: stage as u32,
             windows_per_batch: config.windows_per_batch,
             window: config.window,
-            lambda: settings,
+            lambda: config.lambda,
             stop_weight: config.stop_weight,
         };
         let mut last: Option<EpochStats> = None;

@@ -39,7 +39,8 @@ impl LatentPilotModel {
         })
     }
 
-    /// A model from a network in memory (training evaluates its current weights this way).
+    /// A model from a network in memory, for tests (runs load models from files, so their digest names them).
+    #[cfg(test)]
     pub fn from_net(net: LatentPilotNet, name: &str) -> LatentPilotModel {
         LatentPilotModel {
             net,
