@@ -16,6 +16,8 @@ pub mod episode;
 pub mod episodegen;
 pub mod episodes;
 pub mod eval;
+#[cfg(test)]
+pub(crate) mod hostile_input;
 pub mod log;
 pub mod math;
 pub mod metrics;
@@ -23,6 +25,7 @@ pub mod nav;
 pub mod noise;
 pub mod paths;
 pub mod policy;
+pub mod process_stats;
 pub mod profile;
 pub mod recorder;
 pub mod rng;

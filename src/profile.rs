@@ -56,7 +56,12 @@ pub struct RobotProfile {
 impl RobotProfile {
     /// Loads the robot `name` from `robots_dir/<name>/`.
     pub fn load(robots_dir: &Path, name: &str) -> Result<RobotProfile, ProfileError> {
-        let robot = RobotConfig::load_named(robots_dir, name)?;
+        Self::from_config(RobotConfig::load_named(robots_dir, name)?)
+    }
+
+    /// The profile of a parsed `robot.toml`: its `[safety]` and `[nav]` checked, the gait and actions files read
+    /// from its folder.
+    pub fn from_config(robot: RobotConfig) -> Result<RobotProfile, ProfileError> {
         let path = robot.file();
         let section_error = |section: &'static str, message: String| ProfileError::Section {
             path: path.clone(),
@@ -181,5 +186,54 @@ mod tests {
             err.contains("h1_mpc") && err.contains("h1_dcm") && err.contains("go2_trot"),
             "{err}"
         );
+    }
+
+    mod hostile {
+        use proptest::prelude::*;
+
+        use super::*;
+        use crate::hostile_input::{apply_bytes, apply_values, byte_edits, cases, value_edits};
+
+        const ROBOTS: [&str; 2] = ["h1", "go2"];
+
+        /// Any text as a robot's `robot.toml` gives a profile or an error that names a file (`robot.toml`, or the
+        /// gait's file it points to) and what in it is wrong.
+        fn loads_or_names_the_file(robot: &str, text: &str) -> Result<(), TestCaseError> {
+            let path = robots().join(robot).join("robot.toml");
+            let result = RobotConfig::from_toml(&path, text)
+                .map_err(ProfileError::from)
+                .and_then(RobotProfile::from_config);
+            if let Err(e) = result {
+                let message = e.to_string();
+                prop_assert!(
+                    message.contains(".toml") || message.contains("gait"),
+                    "{}",
+                    message
+                );
+            }
+            Ok(())
+        }
+
+        proptest! {
+            #![proptest_config(cases())]
+
+            #[test]
+            fn edited_values_load_or_name_the_file(robot in 0..ROBOTS.len(), edits in value_edits()) {
+                let path = robots().join(ROBOTS[robot]).join("robot.toml");
+                let text = std::fs::read_to_string(path).unwrap();
+                let root: serde_json::Value = toml::from_str(&text).unwrap();
+                // Edits TOML cannot hold (null, arrays of mixed tables) are skipped, not tested.
+                if let Ok(edited) = toml::to_string(&apply_values(root, &edits)) {
+                    loads_or_names_the_file(ROBOTS[robot], &edited)?;
+                }
+            }
+
+            #[test]
+            fn edited_bytes_load_or_name_the_file(robot in 0..ROBOTS.len(), edits in byte_edits()) {
+                let path = robots().join(ROBOTS[robot]).join("robot.toml");
+                let bytes = apply_bytes(&std::fs::read(path).unwrap(), &edits);
+                loads_or_names_the_file(ROBOTS[robot], &String::from_utf8_lossy(&bytes))?;
+            }
+        }
     }
 }

@@ -7,7 +7,7 @@
 //! planning margin. Collisions of teleports are checked on it, so the oracle (which plans with the margin) keeps
 //! its few centimetres of heading error clear of walls, as a physical body of that footprint would.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -87,17 +87,23 @@ impl EpisodeSet {
         profiles: &BTreeMap<String, Arc<RobotProfile>>,
         bodies: bool,
     ) -> Result<EpisodeSet, CampaignError> {
-        let loaded = episodes::load(file)?;
+        let mut loaded = episodes::load(file)?;
+        let in_file = loaded.episodes.len() + loaded.rejected_episode_count();
+        if let Some(limit) = limit {
+            loaded.episodes.truncate(limit);
+        }
         // VLN-CE's NDTW opens the split's ground truth at start-up; without one beside the file, nDTW is on the
-        // reference paths.
+        // reference paths. Only the episodes kept are read from it.
         let ground_truth = match episodes::ground_truth_path(file) {
-            Some(_) => episodes::load_beside(file)?,
+            Some(_) => {
+                let kept: HashSet<&str> = loaded.episodes.iter().map(|e| e.id()).collect();
+                episodes::load_beside_for(file, |id| kept.contains(id))?
+            }
             None => None,
         };
-        let in_file = loaded.episodes.len() + loaded.rejected_episode_count();
         let rejected = loaded.rejected.iter().map(ToString::to_string).collect();
         let episodes_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-        let mut entries: Vec<EpisodeEntry> = loaded
+        let entries: Vec<EpisodeEntry> = loaded
             .episodes
             .into_iter()
             .enumerate()
@@ -130,9 +136,6 @@ impl EpisodeSet {
                 }
             })
             .collect();
-        if let Some(limit) = limit {
-            entries.truncate(limit);
-        }
         let mut set = EpisodeSet {
             file: file.to_path_buf(),
             entries,

@@ -247,6 +247,21 @@ pub enum EpisodeFileError {
         /// The decoder's error.
         source: std::io::Error,
     },
+    /// The file, or its decompressed text, is larger than an episode file is allowed to be (a gzip bomb, or a
+    /// file that should be split).
+    #[error(
+        "{}: {what} is larger than {limit_bytes} bytes, the most gaitgap reads from one episode file; split \
+         the episodes over several files",
+        path.display()
+    )]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// What grew too large: the file or its decompressed text.
+        what: &'static str,
+        /// The limit in bytes.
+        limit_bytes: u64,
+    },
     /// The file (after decompression) has no content.
     #[error("{}: the file is empty; expected {{\"episodes\": [...]}}", path.display())]
     EmptyFile {

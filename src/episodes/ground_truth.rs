@@ -21,11 +21,12 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde::ser::SerializeMap;
 use serde::{Serialize, Serializer};
+use serde_json::value::RawValue;
 use serde_json::Value;
 
 use super::convert::{position_yup_from_zup, position_zup_from_yup};
 use super::error::{EpisodeFileError, FieldIssue, GroundTruthError, Problem};
-use super::io::{parse_json, read_text, write_json};
+use super::io::{decompress, open_text, parse_json, read_text, write_json};
 use super::validate::{expect_array, expect_numbers, json_type, required};
 
 /// The largest VLN action code (TURN_RIGHT).
@@ -85,6 +86,15 @@ pub fn ground_truth_path(episode_file: &Path) -> Option<PathBuf> {
 pub fn load_beside(
     episode_file: impl AsRef<Path>,
 ) -> Result<Option<GroundTruth>, GroundTruthError> {
+    load_beside_for(episode_file, |_| true)
+}
+
+/// [`load_beside`], keeping only the episodes whose id `wanted` accepts (an evaluation of the first few
+/// episodes of a large split parses only theirs).
+pub fn load_beside_for(
+    episode_file: impl AsRef<Path>,
+    wanted: impl Fn(&str) -> bool,
+) -> Result<Option<GroundTruth>, GroundTruthError> {
     let episode_file = episode_file.as_ref();
     let path = ground_truth_path(episode_file).ok_or_else(|| {
         GroundTruthError::UnknownEpisodeFileName {
@@ -92,7 +102,11 @@ pub fn load_beside(
         }
     })?;
     match path.try_exists() {
-        Ok(true) => load_ground_truth(path).map(Some),
+        Ok(true) => match stream_ground_truth(&path, &wanted) {
+            Some(ground_truth) => Ok(Some(ground_truth)),
+            // Anything wrong: read again whole, for the message that names the problem.
+            None => ground_truth_of_text_for(&path, &read_text(&path)?, wanted).map(Some),
+        },
         Ok(false) => Ok(None),
         Err(source) => Err(EpisodeFileError::Io {
             path,
@@ -103,19 +117,90 @@ pub fn load_beside(
     }
 }
 
+/// The wanted entries of a valid ground-truth file, parsed while it is decompressed: neither the file's text nor
+/// the entries not wanted are ever held (a 100,000-episode split's text alone is hundreds of megabytes). `None` on
+/// any problem, which the whole-text reader then names.
+fn stream_ground_truth(path: &Path, wanted: &impl Fn(&str) -> bool) -> Option<GroundTruth> {
+    struct Entries<'w, W> {
+        wanted: &'w W,
+    }
+    impl<'de, W: Fn(&str) -> bool> serde::de::Visitor<'de> for Entries<'_, W> {
+        type Value = BTreeMap<String, GroundTruthPath>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an object of episode ids")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut episodes = BTreeMap::new();
+            while let Some(episode_id) = map.next_key::<String>()? {
+                if !(self.wanted)(&episode_id) {
+                    map.next_value::<serde::de::IgnoredAny>()?;
+                    continue;
+                }
+                let value: Value = map.next_value()?;
+                let parsed = parse_path(&value).map_err(|issue| {
+                    serde::de::Error::custom(format!("{}: {}", issue.field, issue.problem))
+                })?;
+                episodes.insert(episode_id, parsed);
+            }
+            Ok(episodes)
+        }
+    }
+    let text = open_text(path)?;
+    let mut reader = serde_json::Deserializer::from_reader(text);
+    let episodes = serde::Deserializer::deserialize_map(&mut reader, Entries { wanted }).ok()?;
+    reader.end().ok()?;
+    Some(GroundTruth {
+        path: path.into(),
+        episodes,
+    })
+}
+
 /// Read a ground-truth file (gzip or plain JSON, by the magic bytes).
 pub fn load_ground_truth(path: impl AsRef<Path>) -> Result<GroundTruth, GroundTruthError> {
     let path = path.as_ref();
-    let text = read_text(path)?;
-    let root = parse_json(path, &text)?;
-    let Value::Object(root) = root else {
+    ground_truth_of_text(path, &read_text(path)?)
+}
+
+/// [`load_ground_truth`] of a file's bytes (gzip or not); `path` names the file in messages.
+pub fn load_ground_truth_bytes(
+    path: &Path,
+    bytes: Vec<u8>,
+) -> Result<GroundTruth, GroundTruthError> {
+    ground_truth_of_text(path, &decompress(path, bytes)?)
+}
+
+fn ground_truth_of_text(path: &Path, text: &[u8]) -> Result<GroundTruth, GroundTruthError> {
+    ground_truth_of_text_for(path, text, |_| true)
+}
+
+/// The entries of `text` whose id `wanted` accepts. Entries are split as raw slices first and only the wanted
+/// ones parsed: the JSON tree of a 100,000-episode split's ground truth takes gigabytes.
+fn ground_truth_of_text_for(
+    path: &Path,
+    text: &[u8],
+    wanted: impl Fn(&str) -> bool,
+) -> Result<GroundTruth, GroundTruthError> {
+    let raw_entries: Option<BTreeMap<String, &RawValue>> = std::str::from_utf8(text)
+        .ok()
+        .and_then(|text| serde_json::from_str(text).ok());
+    let Some(raw_entries) = raw_entries else {
+        // Not an object: read again as a whole tree for the message, which only a broken file pays for.
+        let root = parse_json(path, text)?;
         return Err(GroundTruthError::NotAnObject {
             path: path.into(),
             found: json_type(&root),
         });
     };
     let mut episodes = BTreeMap::new();
-    for (episode_id, value) in root {
+    for (episode_id, raw) in raw_entries {
+        if !wanted(&episode_id) {
+            continue;
+        }
+        // Valid JSON: the split above parsed the whole text.
+        let value = parse_json(path, raw.get().as_bytes())?;
         let parsed = parse_path(&value).map_err(|issue| GroundTruthError::BadEpisode {
             path: path.into(),
             episode_id: episode_id.clone(),
@@ -285,6 +370,24 @@ fn first_issue(issues: &mut Vec<FieldIssue>) -> Result<(), FieldIssue> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_streamed_read_is_the_whole_text_read_and_keeps_only_what_is_wanted() {
+        let demo = crate::paths::ProjectPaths::discover()
+            .scenes_dir()
+            .join("episodes")
+            .join("demo.json.gz");
+        let whole = load_ground_truth(ground_truth_path(&demo).expect("a gt name")).expect("loads");
+        let streamed = stream_ground_truth(&whole.path, &|_: &str| true).expect("streams");
+        assert_eq!(streamed.episodes, whole.episodes);
+        assert!(whole.episodes.len() > 2);
+        let first = whole.episodes.keys().next().expect("one").clone();
+        let some = load_beside_for(&demo, |id| id == first)
+            .expect("loads")
+            .expect("exists");
+        assert_eq!(some.episodes.keys().collect::<Vec<_>>(), [&first]);
+        assert_eq!(some.episodes[&first], whole.episodes[&first]);
+    }
 
     #[test]
     fn the_file_name_is_the_stem_with_gt() {

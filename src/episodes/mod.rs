@@ -48,8 +48,8 @@ pub use format::{
     RecordId,
 };
 pub use ground_truth::{
-    ground_truth_path, load_beside, load_ground_truth, save_ground_truth, GroundTruth,
-    GroundTruthPath,
+    ground_truth_path, load_beside, load_beside_for, load_ground_truth, load_ground_truth_bytes,
+    save_ground_truth, GroundTruth, GroundTruthPath,
 };
-pub use io::{load, save, LoadedEpisodes};
+pub use io::{load, load_bytes, save, save_repeated, LoadedEpisodes};
 pub use vocab::{build_instruction_vocab, tokenize};

@@ -4,9 +4,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use mcap::read::{MessageStream, Options, Summary};
+use mcap::read::{Options, Summary};
 use mcap::records::Record;
 
+use super::bounded_read::BoundedMessages;
 use super::LogError;
 
 /// One topic of a checked file.
@@ -74,9 +75,7 @@ pub fn validate_file(path: &Path) -> Result<FileReport, LogError> {
     }
     let mut per_channel: BTreeMap<u16, u64> = BTreeMap::new();
     let mut messages = 0u64;
-    let stream = MessageStream::new_with_options(&bytes, Options::ValidateChunkCrcs.into())
-        .map_err(|e| invalid(path, e.to_string()))?;
-    for message in stream {
+    for message in BoundedMessages::new(&bytes) {
         let message =
             message.map_err(|e| invalid(path, format!("after {messages} messages: {e}")))?;
         messages += 1;
@@ -146,25 +145,20 @@ pub fn scan_partial(path: &Path) -> Result<PartialScan, LogError> {
         metadata: Vec::new(),
         error: None,
     };
-    match MessageStream::new_with_options(&bytes, Options::ValidateChunkCrcs.into()) {
-        Ok(stream) => {
-            for message in stream {
-                match message {
-                    Ok(message) => {
-                        scan.messages += 1;
-                        *scan
-                            .per_topic
-                            .entry(message.channel.topic.clone())
-                            .or_default() += 1;
-                    }
-                    Err(e) => {
-                        scan.error = Some(e.to_string());
-                        break;
-                    }
-                }
+    for message in BoundedMessages::new(&bytes) {
+        match message {
+            Ok(message) => {
+                scan.messages += 1;
+                *scan
+                    .per_topic
+                    .entry(message.channel.topic.clone())
+                    .or_default() += 1;
+            }
+            Err(e) => {
+                scan.error = Some(e.to_string());
+                break;
             }
         }
-        Err(e) => scan.error = Some(e.to_string()),
     }
     if let Ok(records) =
         mcap::read::LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into())

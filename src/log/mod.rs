@@ -38,6 +38,7 @@
 //! gaitgap, so any stage can log.
 
 pub mod bench;
+pub mod bounded_read;
 pub mod cdr;
 pub mod check;
 pub mod config;
@@ -59,7 +60,7 @@ use nalgebra::{Isometry3, Point3};
 pub use bench::{measure_caller_cost, CallerCost};
 pub use check::{validate_file, FileReport, PartialScan, TopicReport};
 pub use config::{ImageEncoding, LogConfig};
-pub use recover::{recover_file, Recovered};
+pub use recover::{recover_bytes, recover_file, Recovered};
 
 pub use writer::error_chain;
 use writer::{Command, McapSink, Topic, WriterFailure, WriterStats};

@@ -6,10 +6,11 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use mcap::read::{LinearReader, MessageStream, Options};
+use mcap::read::{LinearReader, Options};
 use mcap::records::{MessageHeader, Record};
 use mcap::{Compression, WriteOptions};
 
+use super::bounded_read::BoundedMessages;
 use super::LogError;
 
 /// What a recovery kept.
@@ -41,6 +42,17 @@ pub fn recover_file(source: &Path, target: &Path) -> Result<Recovered, LogError>
         context: "reading the file to recover",
         source: e,
     })?;
+    recover_bytes(source, &bytes, target)
+}
+
+/// [`recover_file`] of the bytes of `source` (named in messages), written to `target`.
+pub fn recover_bytes(source: &Path, bytes: &[u8], target: &Path) -> Result<Recovered, LogError> {
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(LogError::Invalid {
+            path: source.to_path_buf(),
+            message: "not an MCAP file: it does not start with the MCAP magic".to_string(),
+        });
+    }
     let file = File::create(target).map_err(|e| LogError::Create {
         path: target.to_path_buf(),
         source: e,
@@ -57,7 +69,7 @@ pub fn recover_file(source: &Path, target: &Path) -> Result<Recovered, LogError>
         damage: None,
     };
     // Metadata records come first in a gaitgap log (episode, gaitgap) and last (metrics, absent after a kill).
-    if let Ok(records) = LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into()) {
+    if let Ok(records) = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
         for record in records {
             match record {
                 Ok(Record::Metadata(metadata)) => {
@@ -72,12 +84,7 @@ pub fn recover_file(source: &Path, target: &Path) -> Result<Recovered, LogError>
         }
     }
     let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
-    let stream = MessageStream::new_with_options(&bytes, Options::ValidateChunkCrcs.into())
-        .map_err(|e| LogError::Invalid {
-            path: source.to_path_buf(),
-            message: format!("not an MCAP file: {e}"),
-        })?;
-    for message in stream {
+    for message in BoundedMessages::new(bytes) {
         let message = match message {
             Ok(message) => message,
             Err(e) => {
@@ -179,5 +186,66 @@ mod tests {
         );
         assert!(recover_file(&cut, &cut).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    mod hostile {
+        use std::sync::OnceLock;
+
+        use proptest::prelude::*;
+
+        use super::*;
+        use crate::hostile_input::{apply_bytes, byte_edits, cases};
+
+        /// A small finished log (a few chunks, metadata first and last), made once.
+        fn sample() -> &'static [u8] {
+            static SAMPLE: OnceLock<Vec<u8>> = OnceLock::new();
+            SAMPLE.get_or_init(|| {
+                let dir = std::env::temp_dir()
+                    .join(format!("gaitgap-hostile-mcap-{}", std::process::id()));
+                std::fs::create_dir_all(&dir).unwrap();
+                let path = dir.join("sample.mcap");
+                let config = LogConfig {
+                    chunk_size: 1024,
+                    ..LogConfig::default()
+                };
+                let log = EpisodeLog::create(&path, &EpisodeLogMeta::default(), &config).unwrap();
+                for tick in 0..200u64 {
+                    let t_ns = tick * 2_000_000;
+                    log.transforms(t_ns, Isometry3::identity(), Isometry3::identity())
+                        .unwrap();
+                    if tick % 50 == 0 {
+                        log.event(t_ns, EventLevel::Info, "test", "tick").unwrap();
+                    }
+                }
+                log.finish(&BTreeMap::new()).unwrap();
+                let bytes = std::fs::read(&path).unwrap();
+                std::fs::remove_dir_all(&dir).unwrap();
+                bytes
+            })
+        }
+
+        proptest! {
+            #![proptest_config(cases())]
+
+            /// Any damage gives a recovered file that validates and holds what the recovery counted, or an error.
+            #[test]
+            fn damaged_logs_recover_to_valid_files_or_fail_cleanly(edits in byte_edits()) {
+                let damaged = apply_bytes(sample(), &edits);
+                let dir = std::env::temp_dir();
+                let target = dir.join(format!("gaitgap-hostile-recovered-{}.mcap", std::process::id()));
+                // Reading the damaged file itself, strictly and leniently, must not fail other than typed.
+                let damaged_path = dir.join(format!("gaitgap-hostile-damaged-{}.mcap", std::process::id()));
+                std::fs::write(&damaged_path, &damaged).unwrap();
+                let _ = validate_file(&damaged_path);
+                prop_assert!(crate::log::check::scan_partial(&damaged_path).is_ok());
+                let _ = std::fs::remove_file(&damaged_path);
+                if let Ok(recovered) = recover_bytes(Path::new("damaged.mcap"), &damaged, &target) {
+                    let report = validate_file(&target);
+                    prop_assert!(report.is_ok(), "{:?}", report.err());
+                    prop_assert_eq!(report.unwrap().messages, recovered.messages);
+                }
+                let _ = std::fs::remove_file(&target);
+            }
+        }
     }
 }

@@ -109,7 +109,12 @@ impl RobotConfig {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut config: RobotConfig = toml::from_str(&text).map_err(|e| RobotError::Config {
+        Self::from_toml(path, &text)
+    }
+
+    /// Parses `text`, read from `path` (named in messages; its folder is where the MJCF is looked for).
+    pub fn from_toml(path: &Path, text: &str) -> Result<RobotConfig, RobotError> {
+        let mut config: RobotConfig = toml::from_str(text).map_err(|e| RobotError::Config {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;

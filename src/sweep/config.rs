@@ -306,11 +306,16 @@ impl SweepConfig {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-        let config: SweepConfig = toml::from_str(&text).map_err(|e| SweepConfigError::Parse {
+        Self::from_toml(path, &text)
+    }
+
+    /// Parses `text`, read from `path` (named in messages). Checks nothing beyond the syntax and types: call
+    /// [`SweepConfig::validate`] before running.
+    pub fn from_toml(path: &std::path::Path, text: &str) -> Result<SweepConfig, SweepConfigError> {
+        toml::from_str(text).map_err(|e| SweepConfigError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),
-        })?;
-        Ok(config)
+        })
     }
 
     /// Parses `--param name=v1,v2,…` into the grid (replacing that parameter's values).
@@ -421,10 +426,7 @@ mod tests {
     use super::*;
 
     fn config(text: &str) -> Result<SweepConfig, SweepConfigError> {
-        let config: SweepConfig = toml::from_str(text).map_err(|e| SweepConfigError::Parse {
-            path: "test.toml".into(),
-            message: e.to_string(),
-        })?;
+        let config = SweepConfig::from_toml(std::path::Path::new("test.toml"), text)?;
         config.validate()?;
         Ok(config)
     }
@@ -517,5 +519,54 @@ mod tests {
         assert_eq!(c.grid["friction"], [1.0, 0.6, 0.4]);
         assert!(c.set_param("friction").is_err());
         assert_eq!(key_of(c.set_param("push=0,x").unwrap_err()), "grid.push");
+    }
+
+    mod hostile {
+        use proptest::prelude::*;
+
+        use super::*;
+        use crate::hostile_input::{apply_bytes, apply_values, byte_edits, cases, value_edits};
+
+        const SAMPLES: [&str; 2] = [
+            include_str!("../../sweeps/friction_push.toml"),
+            include_str!("../../sweeps/push_fine.toml"),
+        ];
+
+        /// Any text is a config or a parse error naming the file; a config validates or names the key.
+        fn parses_or_names_the_problem(text: &str) -> Result<(), TestCaseError> {
+            match SweepConfig::from_toml(std::path::Path::new("hostile-sweep.toml"), text) {
+                Ok(config) => match config.validate() {
+                    Ok(()) => {
+                        // A config that validates has only finite grid values.
+                        prop_assert!(config.grid.values().flatten().all(|v| v.is_finite()));
+                    }
+                    Err(SweepConfigError::Invalid { key, message }) => {
+                        prop_assert!(!key.is_empty() && !message.is_empty());
+                    }
+                    Err(e) => prop_assert!(false, "validation gave a parse error: {}", e),
+                },
+                Err(e) => prop_assert!(e.to_string().contains("hostile-sweep.toml"), "{}", e),
+            }
+            Ok(())
+        }
+
+        proptest! {
+            #![proptest_config(cases())]
+
+            #[test]
+            fn edited_values_parse_or_name_the_problem(sample in 0..SAMPLES.len(), edits in value_edits()) {
+                let root: serde_json::Value = toml::from_str(SAMPLES[sample]).expect("the samples are TOML");
+                // Edits TOML cannot hold (null, arrays of mixed tables) are skipped, not tested.
+                if let Ok(text) = toml::to_string(&apply_values(root, &edits)) {
+                    parses_or_names_the_problem(&text)?;
+                }
+            }
+
+            #[test]
+            fn edited_bytes_parse_or_name_the_problem(sample in 0..SAMPLES.len(), edits in byte_edits()) {
+                let bytes = apply_bytes(SAMPLES[sample].as_bytes(), &edits);
+                parses_or_names_the_problem(&String::from_utf8_lossy(&bytes))?;
+            }
+        }
     }
 }

@@ -165,8 +165,10 @@ pub struct Header {
     pub layout: Layout,
 }
 
+// Saturating, like every size below: a hostile header's capacities then need u64::MAX bytes, which no mapping
+// has, so validation refuses them instead of wrapping to a small size whose regions lie outside the mapping.
 const fn align_up(value: u64) -> u64 {
-    value.div_ceil(ALIGN) * ALIGN
+    value.div_ceil(ALIGN).saturating_mul(ALIGN)
 }
 
 /// Lays regions one after another, each aligned.
@@ -180,7 +182,7 @@ impl Cursor {
             offset: self.next,
             size,
         };
-        self.next = align_up(self.next + size);
+        self.next = align_up(self.next.saturating_add(size));
         region
     }
 }
@@ -194,30 +196,32 @@ impl Layout {
         let mut cursor = Cursor {
             next: align_up(size_of::<Header>() as u64),
         };
-        let pixels = u64::from(c.image_width) * u64::from(c.image_height);
+        let pixels = u64::from(c.image_width).saturating_mul(u64::from(c.image_height));
         let layout = Layout {
             control: cursor.take(size_of::<Control>() as u64),
             launch: cursor.take(u64::from(c.launch_bytes)),
             handshake: cursor.take(u64::from(c.handshake_bytes)),
             error: cursor.take(u64::from(c.error_bytes)),
             state_header: cursor.take(size_of::<StateHeader>() as u64),
-            qpos: cursor.take(F64 * u64::from(c.max_nq)),
-            qvel: cursor.take(F64 * u64::from(c.max_nv)),
-            qfrc_bias: cursor.take(F64 * u64::from(c.max_nv)),
-            actuator_force: cursor.take(F64 * u64::from(c.max_nu)),
-            sensordata: cursor.take(F64 * u64::from(c.max_nsensordata)),
-            xpos: cursor.take(F64 * 3 * u64::from(c.max_nbody)),
-            xquat: cursor.take(F64 * 4 * u64::from(c.max_nbody)),
-            body_jacobian: cursor
-                .take(F64 * 3 * u64::from(c.max_nv) * u64::from(c.max_jacobian_bodies)),
+            qpos: cursor.take(F64.saturating_mul(u64::from(c.max_nq))),
+            qvel: cursor.take(F64.saturating_mul(u64::from(c.max_nv))),
+            qfrc_bias: cursor.take(F64.saturating_mul(u64::from(c.max_nv))),
+            actuator_force: cursor.take(F64.saturating_mul(u64::from(c.max_nu))),
+            sensordata: cursor.take(F64.saturating_mul(u64::from(c.max_nsensordata))),
+            xpos: cursor.take(F64.saturating_mul(3 * u64::from(c.max_nbody))),
+            xquat: cursor.take(F64.saturating_mul(4 * u64::from(c.max_nbody))),
+            body_jacobian: cursor.take(
+                F64.saturating_mul(3 * u64::from(c.max_nv))
+                    .saturating_mul(u64::from(c.max_jacobian_bodies)),
+            ),
             command_header: cursor.take(size_of::<CommandHeader>() as u64),
-            q_target: cursor.take(F64 * u64::from(c.max_nu)),
-            dq_target: cursor.take(F64 * u64::from(c.max_nu)),
-            kp: cursor.take(F64 * u64::from(c.max_nu)),
-            kd: cursor.take(F64 * u64::from(c.max_nu)),
-            tau_ff: cursor.take(F64 * u64::from(c.max_nu)),
-            rgb: cursor.take(3 * pixels),
-            depth: cursor.take(size_of::<f32>() as u64 * pixels),
+            q_target: cursor.take(F64.saturating_mul(u64::from(c.max_nu))),
+            dq_target: cursor.take(F64.saturating_mul(u64::from(c.max_nu))),
+            kp: cursor.take(F64.saturating_mul(u64::from(c.max_nu))),
+            kd: cursor.take(F64.saturating_mul(u64::from(c.max_nu))),
+            tau_ff: cursor.take(F64.saturating_mul(u64::from(c.max_nu))),
+            rgb: cursor.take(pixels.saturating_mul(3)),
+            depth: cursor.take(pixels.saturating_mul(size_of::<f32>() as u64)),
         };
         (layout, cursor.next)
     }
@@ -357,5 +361,55 @@ mod tests {
         wrong.layout.kd.offset += ALIGN;
         let message = wrong.validate(header.total_size).unwrap_err().to_string();
         assert!(message.contains("region `kd`"), "{message}");
+    }
+
+    mod hostile {
+        use proptest::prelude::*;
+
+        use super::*;
+
+        fn capacity() -> impl Strategy<Value = Capacity> {
+            // Either sizes a real model has, or anything a corrupt header holds.
+            let field = prop_oneof![0u32..4096, any::<u32>()];
+            prop::array::uniform12(field).prop_map(|c| Capacity {
+                max_nq: c[0],
+                max_nv: c[1],
+                max_nu: c[2],
+                max_nbody: c[3],
+                max_nsensordata: c[4],
+                max_jacobian_bodies: c[5],
+                launch_bytes: c[6],
+                handshake_bytes: c[7],
+                error_bytes: c[8],
+                image_width: c[9],
+                image_height: c[10],
+                reserved: c[11],
+            })
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig { cases: 4000, failure_persistence: None, ..ProptestConfig::default() })]
+
+            /// Before sizes saturated, capacities near u32::MAX wrapped the layout to a small total whose regions
+            /// lay outside it, and the header validated.
+            #[test]
+            fn a_header_validates_only_where_every_region_lies_inside_the_mapping(
+                capacity in capacity(),
+                mapped in prop_oneof![0u64..(64 << 20), any::<u64>()],
+            ) {
+                let header = Header::new(capacity);
+                match header.validate(mapped) {
+                    Ok(()) => {
+                        for (name, region) in header.layout.fields() {
+                            prop_assert!(
+                                region.offset.checked_add(region.size).is_some_and(|end| end <= mapped),
+                                "{} {:?} outside {}", name, region, mapped
+                            );
+                        }
+                    }
+                    Err(problem) => prop_assert!(!problem.to_string().is_empty()),
+                }
+            }
+        }
     }
 }

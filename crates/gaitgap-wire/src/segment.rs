@@ -249,6 +249,49 @@ mod tests {
         PathBuf::from("/dev/shm").join(name.trim_start_matches('/'))
     }
 
+    /// The size of the filesystem holding /dev/shm, in bytes (0 if unknown or unlimited).
+    fn shm_filesystem_bytes() -> u64 {
+        let path = std::ffi::CString::new("/dev/shm").expect("no NUL");
+        // SAFETY: an all-zero statvfs is a valid value for statvfs to overwrite.
+        let mut stats: libc::statvfs = unsafe { std::mem::zeroed() };
+        // SAFETY: a NUL-terminated path and a pointer to a live local.
+        if unsafe { libc::statvfs(path.as_ptr(), &mut stats) } != 0 {
+            return 0;
+        }
+        stats.f_blocks as u64 * stats.f_frsize as u64
+    }
+
+    #[test]
+    fn a_segment_larger_than_dev_shm_is_refused_naming_the_size_needed() {
+        let shm_bytes = shm_filesystem_bytes();
+        if shm_bytes == 0 {
+            eprintln!("skipped: /dev/shm reports no size, so there is no limit to exceed");
+            return;
+        }
+        // Camera regions (7 bytes a pixel) one and a half times the whole filesystem: tmpfs refuses such a
+        // reservation at once, without touching memory.
+        let width = 1u32 << 16;
+        let height = u32::try_from(shm_bytes * 3 / 2 / 7 / u64::from(width) + 1).expect("fits");
+        let capacity = Capacity {
+            image_width: width,
+            image_height: height,
+            ..Capacity::default()
+        };
+        let name = unique_name();
+        let error = MappedSegment::create(&name, capacity).unwrap_err();
+        let needed = Header::new(capacity).total_size;
+        assert!(
+            matches!(error, WireError::NoSpace { needed_bytes, .. } if needed_bytes == needed),
+            "{error:?}"
+        );
+        let message = error.to_string();
+        assert!(
+            message.contains(&needed.to_string()) && message.contains("--shm-size"),
+            "{message}"
+        );
+        assert!(!path_of(&name).exists(), "a refused segment leaves no file");
+    }
+
     #[test]
     fn created_with_mode_0600_unlinked_on_drop_and_never_twice() {
         let name = unique_name();

@@ -18,6 +18,7 @@ mod policy_args;
 mod progress;
 mod run_args;
 mod serve_policy;
+mod soak;
 mod stand;
 mod sweep;
 mod train;
@@ -85,6 +86,8 @@ enum Command {
     ServePolicy(serve_policy::ServePolicyArgs),
     /// Print the shared-memory layout this build uses.
     Layout(layout::LayoutArgs),
+    /// A long evaluation sampled every few episodes: memory, file descriptors, sims, shared-memory segments.
+    Soak(soak::SoakArgs),
 }
 
 /// How the two processes wait for each other.
@@ -133,6 +136,7 @@ fn main() {
         Command::Layout(args) => layout::run(&args),
         Command::View(args) => view::run(&args),
         Command::Log { which } => log_tools::run(&which),
+        Command::Soak(args) => soak::run(&args),
     };
     // A run stopped by a signal exits with the shell's code for it (130 SIGINT, 143 SIGTERM), even where the command
     // itself returned normally: a scheduler must not record a stopped run as a success.

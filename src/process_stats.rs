@@ -1,0 +1,108 @@
+//! What a long run holds, read from `/proc` and `/dev/shm`: resident memory of a process and of its children
+//! (the sim processes), its open file descriptors, its children, and its shared-memory segments. `gaitgap soak`
+//! samples these every few episodes; a resource that grows with the episode count is a leak.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+/// One reading of process `pid` and its direct children.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct ProcessSample {
+    /// Resident memory of the process (`VmRSS`) [bytes].
+    pub rss_bytes: u64,
+    /// Open file descriptors of the process.
+    pub open_fds: usize,
+    /// Live direct children (sim processes; zombies excluded).
+    pub children: usize,
+    /// Resident memory of those children together [bytes].
+    pub children_rss_bytes: u64,
+    /// Shared-memory segments the process created (`/dev/shm/gaitgap-<pid>-*`).
+    pub shm_segments: usize,
+}
+
+impl ProcessSample {
+    /// Reads `pid` now; `None` if it has exited.
+    pub fn of(pid: u32) -> Option<ProcessSample> {
+        let rss_bytes = status_kib(pid, "VmRSS:")? * 1024;
+        let open_fds = std::fs::read_dir(format!("/proc/{pid}/fd")).ok()?.count();
+        let children = children_of(pid);
+        let children_rss_bytes = children
+            .iter()
+            .filter_map(|&child| status_kib(child, "VmRSS:"))
+            .sum::<u64>()
+            * 1024;
+        Some(ProcessSample {
+            rss_bytes,
+            open_fds,
+            children: children.len(),
+            children_rss_bytes,
+            shm_segments: segments_of(pid, Path::new("/dev/shm")),
+        })
+    }
+}
+
+/// A `kB` field of `/proc/<pid>/status`.
+fn status_kib(pid: u32, field: &str) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|line| line.starts_with(field))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// The live children of `pid`.
+pub fn children_of(pid: u32) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(Result::ok)
+        .filter_map(|entry| entry.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|&candidate| {
+            let Ok(stat) = std::fs::read_to_string(format!("/proc/{candidate}/stat")) else {
+                return false;
+            };
+            // After the parenthesised command name (which may hold spaces): state, ppid, …
+            let Some((_, rest)) = stat.rsplit_once(')') else {
+                return false;
+            };
+            let mut fields = rest.split_whitespace();
+            let state = fields.next();
+            let parent = fields.next().and_then(|p| p.parse::<u32>().ok());
+            parent == Some(pid) && state != Some("Z")
+        })
+        .collect()
+}
+
+/// Segments in `shm_dir` created by `pid` (their names start `gaitgap-<pid>-`).
+fn segments_of(pid: u32, shm_dir: &Path) -> usize {
+    let prefix = format!("gaitgap-{pid}-");
+    std::fs::read_dir(shm_dir)
+        .map(|dir| {
+            dir.filter_map(Result::ok)
+                .filter(|entry| entry.file_name().to_string_lossy().starts_with(&prefix))
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn this_process_is_read_and_a_child_counted() {
+        let mut child = std::process::Command::new("sleep")
+            .arg("5")
+            .spawn()
+            .expect("sleep runs");
+        let sample = ProcessSample::of(std::process::id()).expect("this process exists");
+        assert!(sample.rss_bytes > 1 << 20, "{sample:?}");
+        assert!(sample.open_fds >= 3, "{sample:?}");
+        assert!(
+            sample.children >= 1 && sample.children_rss_bytes > 0,
+            "{sample:?}"
+        );
+        child.kill().expect("kill");
+        child.wait().expect("reaped");
+        assert!(ProcessSample::of(u32::MAX).is_none());
+    }
+}
