@@ -101,6 +101,49 @@ fn killing_the_sim_ends_the_run_with_a_clear_message() {
     assert!(common::segments_of(pid).is_empty(), "segment left behind");
 }
 
+/// A sim that stops answering (SIGSTOP: alive, holding its segment, never stepping) is noticed after the 10 s
+/// answer timeout, killed, and named; nothing is left behind.
+#[test]
+fn a_hung_sim_is_stopped_and_the_run_ends_with_a_clear_message() {
+    let child = start_long_stand();
+    let pid = child.id();
+    let sim = wait_running(pid);
+    // SAFETY (test): signalling a process we started.
+    assert_eq!(unsafe { libc::kill(sim as i32, libc::SIGSTOP) }, 0);
+    let stopped_at = Instant::now();
+    let mut child = child;
+    let exited = common::wait_for(HANG_GUARD, || child.try_wait().ok().flatten().is_some());
+    if !exited {
+        // Leave nothing behind on failure either: a stopped sim would outlive the test.
+        // SAFETY (test): signalling processes we started.
+        unsafe {
+            libc::kill(sim as i32, libc::SIGKILL);
+            libc::kill(pid as i32, libc::SIGKILL);
+        }
+    }
+    assert!(
+        exited,
+        "gaitgap did not exit within {:?} after its sim hung",
+        stopped_at.elapsed()
+    );
+    assert!(
+        stopped_at.elapsed() >= Duration::from_secs(9),
+        "a sim that is merely slow must get its 10 s: gaitgap gave up after {:?}",
+        stopped_at.elapsed()
+    );
+    let (status, stderr) = stderr_of(child);
+    assert!(!status.success());
+    assert!(
+        stderr.contains("did not answer within 10.0 s") && stderr.contains("it was stopped"),
+        "{stderr}"
+    );
+    assert!(
+        common::wait_for(Duration::from_secs(10), || !common::alive(sim)),
+        "the hung sim still exists"
+    );
+    assert!(common::segments_of(pid).is_empty(), "segment left behind");
+}
+
 #[test]
 fn ctrl_c_stops_the_sim_and_removes_the_segment() {
     let child = start_long_stand();

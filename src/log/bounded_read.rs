@@ -83,16 +83,10 @@ impl<'a> BoundedMessages<'a> {
             message_encoding: channel.message_encoding,
             metadata: channel.metadata,
         };
-        match self.channels.entry(linked.id) {
-            Entry::Occupied(known) if **known.get() != linked => {
-                Err(McapError::ConflictingChannels(linked.topic))
-            }
-            Entry::Occupied(_) => Ok(()),
-            Entry::Vacant(slot) => {
-                slot.insert(Arc::new(linked));
-                Ok(())
-            }
-        }
+        let topic = linked.topic.clone();
+        insert_consistent(&mut self.channels, linked.id, linked, || {
+            McapError::ConflictingChannels(topic)
+        })
     }
 
     fn add_schema(
@@ -106,15 +100,27 @@ impl<'a> BoundedMessages<'a> {
             encoding: header.encoding,
             data: Cow::Owned(data.into_owned()),
         };
-        match self.schemas.entry(schema.id) {
-            Entry::Occupied(known) if **known.get() != schema => {
-                Err(McapError::ConflictingSchemas(schema.name))
-            }
-            Entry::Occupied(_) => Ok(()),
-            Entry::Vacant(slot) => {
-                slot.insert(Arc::new(schema));
-                Ok(())
-            }
+        let name = schema.name.clone();
+        insert_consistent(&mut self.schemas, schema.id, schema, || {
+            McapError::ConflictingSchemas(name)
+        })
+    }
+}
+
+/// Records `value` under `id`; a record repeated with the same content is accepted (the summary and every chunk
+/// repeat them), one with other content is the conflict `conflict` builds.
+fn insert_consistent<T: PartialEq>(
+    map: &mut BTreeMap<u16, Arc<T>>,
+    id: u16,
+    value: T,
+    conflict: impl FnOnce() -> McapError,
+) -> McapResult<()> {
+    match map.entry(id) {
+        Entry::Occupied(known) if **known.get() != value => Err(conflict()),
+        Entry::Occupied(_) => Ok(()),
+        Entry::Vacant(slot) => {
+            slot.insert(Arc::new(value));
+            Ok(())
         }
     }
 }

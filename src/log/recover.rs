@@ -143,25 +143,30 @@ mod tests {
     use crate::log::{validate_file, EpisodeLog, EpisodeLogMeta, EventLevel, LogConfig};
     use nalgebra::Isometry3;
 
+    /// A finished log of `ticks` transforms and an event every `event_every` ticks, in chunks of `chunk_size`.
+    fn write_log(path: &Path, chunk_size: u64, ticks: u64, event_every: u64) {
+        let config = LogConfig {
+            chunk_size,
+            ..LogConfig::default()
+        };
+        let log = EpisodeLog::create(path, &EpisodeLogMeta::default(), &config).unwrap();
+        for tick in 0..ticks {
+            let t_ns = tick * 2_000_000;
+            log.transforms(t_ns, Isometry3::identity(), Isometry3::identity())
+                .unwrap();
+            if tick % event_every == 0 {
+                log.event(t_ns, EventLevel::Info, "test", "tick").unwrap();
+            }
+        }
+        log.finish(&BTreeMap::new()).unwrap();
+    }
+
     #[test]
     fn a_truncated_log_is_restored_to_a_file_that_validates() {
         let dir = std::env::temp_dir().join(format!("gaitgap-recover-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let whole = dir.join("whole.mcap");
-        let config = LogConfig {
-            chunk_size: 4096,
-            ..LogConfig::default()
-        };
-        let log = EpisodeLog::create(&whole, &EpisodeLogMeta::default(), &config).unwrap();
-        for tick in 0..2000u64 {
-            let t_ns = tick * 2_000_000;
-            log.transforms(t_ns, Isometry3::identity(), Isometry3::identity())
-                .unwrap();
-            if tick % 100 == 0 {
-                log.event(t_ns, EventLevel::Info, "test", "tick").unwrap();
-            }
-        }
-        log.finish(&BTreeMap::new()).unwrap();
+        write_log(&whole, 4096, 2000, 100);
         let full = validate_file(&whole).unwrap();
         // A kill mid-write: the file ends part-way through a chunk, with no summary or footer.
         let bytes = std::fs::read(&whole).unwrap();
@@ -204,20 +209,7 @@ mod tests {
                     .join(format!("gaitgap-hostile-mcap-{}", std::process::id()));
                 std::fs::create_dir_all(&dir).unwrap();
                 let path = dir.join("sample.mcap");
-                let config = LogConfig {
-                    chunk_size: 1024,
-                    ..LogConfig::default()
-                };
-                let log = EpisodeLog::create(&path, &EpisodeLogMeta::default(), &config).unwrap();
-                for tick in 0..200u64 {
-                    let t_ns = tick * 2_000_000;
-                    log.transforms(t_ns, Isometry3::identity(), Isometry3::identity())
-                        .unwrap();
-                    if tick % 50 == 0 {
-                        log.event(t_ns, EventLevel::Info, "test", "tick").unwrap();
-                    }
-                }
-                log.finish(&BTreeMap::new()).unwrap();
+                write_log(&path, 1024, 200, 50);
                 let bytes = std::fs::read(&path).unwrap();
                 std::fs::remove_dir_all(&dir).unwrap();
                 bytes
