@@ -4,10 +4,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use mcap::read::{Options, Summary};
+use mcap::read::Summary;
 use mcap::records::Record;
 
-use super::bounded_read::BoundedMessages;
+use super::bounded_read::{BoundedMessages, BoundedRecords};
 use super::LogError;
 
 /// One topic of a checked file.
@@ -54,6 +54,11 @@ fn invalid(path: &Path, message: String) -> LogError {
 /// and that its statistics (total and per channel) match what was read.
 pub fn validate_file(path: &Path) -> Result<FileReport, LogError> {
     let bytes = read(path)?;
+    // Every top-level record (the summary's among them) is length-checked before mcap's summary reader parses
+    // any of them.
+    for record in BoundedRecords::top_level(&bytes, false) {
+        record.map_err(|e| invalid(path, format!("unreadable record: {e}")))?;
+    }
     let summary = Summary::read(&bytes)
         .map_err(|e| invalid(path, format!("unreadable summary: {e}")))?
         .ok_or_else(|| invalid(path, "no summary section (unfinished file?)".to_string()))?;
@@ -160,15 +165,11 @@ pub fn scan_partial(path: &Path) -> Result<PartialScan, LogError> {
             }
         }
     }
-    if let Ok(records) =
-        mcap::read::LinearReader::new_with_options(&bytes, Options::IgnoreEndMagic.into())
-    {
-        for record in records {
-            match record {
-                Ok(Record::Metadata(m)) => scan.metadata.push(m.name),
-                Ok(Record::DataEnd(_)) | Err(_) => break,
-                Ok(_) => {}
-            }
+    for record in BoundedRecords::top_level(&bytes, true) {
+        match record {
+            Ok(Record::Metadata(m)) => scan.metadata.push(m.name),
+            Ok(Record::DataEnd(_)) | Err(_) => break,
+            Ok(_) => {}
         }
     }
     Ok(scan)

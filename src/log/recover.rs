@@ -6,11 +6,10 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use mcap::read::{LinearReader, Options};
 use mcap::records::{MessageHeader, Record};
 use mcap::{Compression, WriteOptions};
 
-use super::bounded_read::BoundedMessages;
+use super::bounded_read::{BoundedMessages, BoundedRecords};
 use super::LogError;
 
 /// What a recovery kept.
@@ -69,18 +68,16 @@ pub fn recover_bytes(source: &Path, bytes: &[u8], target: &Path) -> Result<Recov
         damage: None,
     };
     // Metadata records come first in a gaitgap log (episode, gaitgap) and last (metrics, absent after a kill).
-    if let Ok(records) = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
-        for record in records {
-            match record {
-                Ok(Record::Metadata(metadata)) => {
-                    writer
-                        .write_metadata(&metadata)
-                        .map_err(mcap_error("copying a metadata record"))?;
-                    recovered.metadata.push(metadata.name);
-                }
-                Ok(Record::DataEnd(_)) | Err(_) => break,
-                Ok(_) => {}
+    for record in BoundedRecords::top_level(bytes, true) {
+        match record {
+            Ok(Record::Metadata(metadata)) => {
+                writer
+                    .write_metadata(&metadata)
+                    .map_err(mcap_error("copying a metadata record"))?;
+                recovered.metadata.push(metadata.name);
             }
+            Ok(Record::DataEnd(_)) | Err(_) => break,
+            Ok(_) => {}
         }
     }
     let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
