@@ -12,9 +12,15 @@ fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let path: PathBuf = [env!("CARGO_MANIFEST_DIR"), "..", "robots", "h1", "robot.toml"]
-        .iter()
-        .collect();
+    let path: PathBuf = [
+        env!("CARGO_MANIFEST_DIR"),
+        "..",
+        "robots",
+        "h1",
+        "robot.toml",
+    ]
+    .iter()
+    .collect();
     match RobotConfig::from_toml(&path, text) {
         Ok(config) => {
             if let Err(e) = RobotProfile::from_config(config) {

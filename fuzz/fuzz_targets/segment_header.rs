@@ -30,7 +30,12 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 fn segment_bytes(input: Input) -> Option<Vec<u8>> {
     match input {
         Input::Raw(bytes) => Some(bytes),
-        Input::Damaged { capacity: c, small, damage, size_delta } => {
+        Input::Damaged {
+            capacity: c,
+            small,
+            damage,
+            size_delta,
+        } => {
             let narrow = |x: u32| if small { x % 4096 } else { x };
             let capacity = Capacity {
                 max_nq: narrow(c[0]),
