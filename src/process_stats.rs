@@ -2,9 +2,11 @@
 //! (the sim processes), its open file descriptors, its children, and its shared-memory segments. `gaitgap soak`
 //! samples these every few episodes; a resource that grows with the episode count is a leak.
 
-use std::path::Path;
+use std::path::PathBuf;
 
 use serde::Serialize;
+
+use crate::bridge::stale::owner_pid;
 
 /// One reading of process `pid` and its direct children.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
@@ -13,7 +15,7 @@ pub struct ProcessSample {
     pub rss_bytes: u64,
     /// Open file descriptors of the process.
     pub open_fds: usize,
-    /// Live direct children (sim processes; zombies excluded).
+    /// Direct children (sim processes), unreaped ones included: a child never reaped is a leak too.
     pub children: usize,
     /// Resident memory of those children together [bytes].
     pub children_rss_bytes: u64,
@@ -37,7 +39,7 @@ impl ProcessSample {
             open_fds,
             children: children.len(),
             children_rss_bytes,
-            shm_segments: segments_of(pid, Path::new("/dev/shm")),
+            shm_segments: segments_of(pid).len(),
         })
     }
 }
@@ -49,7 +51,13 @@ fn status_kib(pid: u32, field: &str) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// The live children of `pid`.
+/// The peak resident memory of `pid` so far (`VmHWM`, its own: it starts afresh at exec) [bytes]; `None` once it
+/// has exited.
+pub fn peak_rss_bytes(pid: u32) -> Option<u64> {
+    Some(status_kib(pid, "VmHWM:")? * 1024)
+}
+
+/// The children of `pid`, unreaped ones included.
 pub fn children_of(pid: u32) -> Vec<u32> {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return Vec::new();
@@ -64,24 +72,24 @@ pub fn children_of(pid: u32) -> Vec<u32> {
             let Some((_, rest)) = stat.rsplit_once(')') else {
                 return false;
             };
-            let mut fields = rest.split_whitespace();
-            let state = fields.next();
-            let parent = fields.next().and_then(|p| p.parse::<u32>().ok());
-            parent == Some(pid) && state != Some("Z")
+            rest.split_whitespace()
+                .nth(1)
+                .and_then(|p| p.parse::<u32>().ok())
+                == Some(pid)
         })
         .collect()
 }
 
-/// Segments in `shm_dir` created by `pid` (their names start `gaitgap-<pid>-`).
-fn segments_of(pid: u32, shm_dir: &Path) -> usize {
-    let prefix = format!("gaitgap-{pid}-");
-    std::fs::read_dir(shm_dir)
+/// The shared-memory segments `pid` created (named `gaitgap-<pid>-<hex>`, as [`owner_pid`] reads them).
+pub fn segments_of(pid: u32) -> Vec<PathBuf> {
+    std::fs::read_dir("/dev/shm")
         .map(|dir| {
             dir.filter_map(Result::ok)
-                .filter(|entry| entry.file_name().to_string_lossy().starts_with(&prefix))
-                .count()
+                .filter(|entry| entry.file_name().to_str().and_then(owner_pid) == Some(pid))
+                .map(|entry| entry.path())
+                .collect()
         })
-        .unwrap_or(0)
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -104,5 +112,6 @@ mod tests {
         child.kill().expect("kill");
         child.wait().expect("reaped");
         assert!(ProcessSample::of(u32::MAX).is_none());
+        assert!(peak_rss_bytes(std::process::id()).is_some_and(|peak| peak >= sample.rss_bytes));
     }
 }

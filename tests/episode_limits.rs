@@ -24,16 +24,7 @@ fn write_large_split(dir: &std::path::Path) -> std::path::PathBuf {
     file
 }
 
-/// The peak resident memory of process `pid` so far (`VmHWM`, its own: a child's count starts at its exec), in
-/// bytes; `None` once it has exited.
-fn peak_rss_bytes(pid: u32) -> Option<u64> {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
-/// Runs `command` to the end and returns its exit status and peak resident memory in bytes. `wait4`'s
+/// Runs `command` to the end and returns its exit status and peak resident memory in bytes (`VmHWM`). `wait4`'s
 /// `ru_maxrss` cannot be used: at exec it keeps the high-water mark of the forking process, here this test,
 /// which has just held the whole split in memory.
 fn run_measured(command: &mut Command) -> (std::process::ExitStatus, u64) {
@@ -44,7 +35,7 @@ fn run_measured(command: &mut Command) -> (std::process::ExitStatus, u64) {
             return (status, peak);
         }
         // Monotonic: the last reading before the exit holds the peak of the load, which comes first.
-        if let Some(bytes) = peak_rss_bytes(child.id()) {
+        if let Some(bytes) = gaitgap::process_stats::peak_rss_bytes(child.id()) {
             peak = peak.max(bytes);
         }
         std::thread::sleep(std::time::Duration::from_millis(20));

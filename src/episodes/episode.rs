@@ -95,6 +95,13 @@ impl Episode {
         })
     }
 
+    /// The same episode under the integer id `id` (in its record too, so it is written with it).
+    pub fn renumbered(mut self, id: u64) -> Episode {
+        self.record.episode_id = RecordId::Int(id);
+        self.id = id.to_string();
+        self
+    }
+
     /// `episode_id` as text (`17`, or a string id without quotes).
     pub fn id(&self) -> &str {
         &self.id

@@ -21,7 +21,6 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde::ser::SerializeMap;
 use serde::{Serialize, Serializer};
-use serde_json::value::RawValue;
 use serde_json::Value;
 
 use super::convert::{position_yup_from_zup, position_zup_from_yup};
@@ -102,11 +101,23 @@ pub fn load_beside_for(
         }
     })?;
     match path.try_exists() {
-        Ok(true) => match stream_ground_truth(&path, &wanted) {
-            Some(ground_truth) => Ok(Some(ground_truth)),
-            // Anything wrong: read again whole, for the message that names the problem.
-            None => ground_truth_of_text_for(&path, &read_text(&path)?, wanted).map(Some),
-        },
+        Ok(true) => {
+            let streamed = open_text(&path).and_then(|text| {
+                wanted_entries(&mut serde_json::Deserializer::from_reader(text), &wanted)
+            });
+            match streamed {
+                Some(episodes) => Ok(Some(GroundTruth {
+                    path: path.clone(),
+                    episodes,
+                })),
+                // Anything wrong: read again whole, for the message that names the problem.
+                None => {
+                    let mut whole = ground_truth_of_text(&path, &read_text(&path)?)?;
+                    whole.episodes.retain(|id, _| wanted(id));
+                    Ok(Some(whole))
+                }
+            }
+        }
         Ok(false) => Ok(None),
         Err(source) => Err(EpisodeFileError::Io {
             path,
@@ -117,10 +128,13 @@ pub fn load_beside_for(
     }
 }
 
-/// The wanted entries of a valid ground-truth file, parsed while it is decompressed: neither the file's text nor
-/// the entries not wanted are ever held (a 100,000-episode split's text alone is hundreds of megabytes). `None` on
-/// any problem, which the whole-text reader then names.
-fn stream_ground_truth(path: &Path, wanted: &impl Fn(&str) -> bool) -> Option<GroundTruth> {
+/// The entries whose id `wanted` accepts of a valid ground-truth text, parsed as it is read: neither the text nor
+/// the entries not wanted are held as a JSON tree (a 100,000-episode split's text alone is hundreds of megabytes).
+/// `None` on any problem, which [`whole_tree`] then names.
+fn wanted_entries<'de, R: serde_json::de::Read<'de>>(
+    text: &mut serde_json::Deserializer<R>,
+    wanted: &impl Fn(&str) -> bool,
+) -> Option<BTreeMap<String, GroundTruthPath>> {
     struct Entries<'w, W> {
         wanted: &'w W,
     }
@@ -148,14 +162,9 @@ fn stream_ground_truth(path: &Path, wanted: &impl Fn(&str) -> bool) -> Option<Gr
             Ok(episodes)
         }
     }
-    let text = open_text(path)?;
-    let mut reader = serde_json::Deserializer::from_reader(text);
-    let episodes = serde::Deserializer::deserialize_map(&mut reader, Entries { wanted }).ok()?;
-    reader.end().ok()?;
-    Some(GroundTruth {
-        path: path.into(),
-        episodes,
-    })
+    let episodes = serde::Deserializer::deserialize_map(&mut *text, Entries { wanted }).ok()?;
+    text.end().ok()?;
+    Some(episodes)
 }
 
 /// Read a ground-truth file (gzip or plain JSON, by the magic bytes).
@@ -173,34 +182,30 @@ pub fn load_ground_truth_bytes(
 }
 
 fn ground_truth_of_text(path: &Path, text: &[u8]) -> Result<GroundTruth, GroundTruthError> {
-    ground_truth_of_text_for(path, text, |_| true)
+    match wanted_entries(
+        &mut serde_json::Deserializer::from_slice(text),
+        &|_: &str| true,
+    ) {
+        Some(episodes) => Ok(GroundTruth {
+            path: path.into(),
+            episodes,
+        }),
+        None => whole_tree(path, text),
+    }
 }
 
-/// The entries of `text` whose id `wanted` accepts. Entries are split as raw slices first and only the wanted
-/// ones parsed: the JSON tree of a 100,000-episode split's ground truth takes gigabytes.
-fn ground_truth_of_text_for(
-    path: &Path,
-    text: &[u8],
-    wanted: impl Fn(&str) -> bool,
-) -> Result<GroundTruth, GroundTruthError> {
-    let raw_entries: Option<BTreeMap<String, &RawValue>> = std::str::from_utf8(text)
-        .ok()
-        .and_then(|text| serde_json::from_str(text).ok());
-    let Some(raw_entries) = raw_entries else {
-        // Not an object: read again as a whole tree for the message, which only a broken file pays for.
-        let root = parse_json(path, text)?;
+/// The ground truth of `text` read as one JSON tree, whose first problem names the line, or the episode and field.
+/// Only a broken file pays for the tree.
+fn whole_tree(path: &Path, text: &[u8]) -> Result<GroundTruth, GroundTruthError> {
+    let root = parse_json(path, text)?;
+    let Value::Object(root) = root else {
         return Err(GroundTruthError::NotAnObject {
             path: path.into(),
             found: json_type(&root),
         });
     };
     let mut episodes = BTreeMap::new();
-    for (episode_id, raw) in raw_entries {
-        if !wanted(&episode_id) {
-            continue;
-        }
-        // Valid JSON: the split above parsed the whole text.
-        let value = parse_json(path, raw.get().as_bytes())?;
+    for (episode_id, value) in root {
         let parsed = parse_path(&value).map_err(|issue| GroundTruthError::BadEpisode {
             path: path.into(),
             episode_id: episode_id.clone(),
@@ -372,14 +377,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_streamed_read_is_the_whole_text_read_and_keeps_only_what_is_wanted() {
+    fn the_streamed_read_is_the_whole_tree_read_and_keeps_only_what_is_wanted() {
         let demo = crate::paths::ProjectPaths::discover()
             .scenes_dir()
             .join("episodes")
             .join("demo.json.gz");
         let whole = load_ground_truth(ground_truth_path(&demo).expect("a gt name")).expect("loads");
-        let streamed = stream_ground_truth(&whole.path, &|_: &str| true).expect("streams");
-        assert_eq!(streamed.episodes, whole.episodes);
+        let tree =
+            whole_tree(&whole.path, &read_text(&whole.path).expect("reads")).expect("parses");
+        assert_eq!(tree.episodes, whole.episodes);
         assert!(whole.episodes.len() > 2);
         let first = whole.episodes.keys().next().expect("one").clone();
         let some = load_beside_for(&demo, |id| id == first)

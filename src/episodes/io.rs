@@ -160,12 +160,7 @@ pub fn save_repeated(
     let mut repeated = Vec::with_capacity(count);
     let mut repeated_truth = Vec::new();
     for (i, original) in loaded.episodes.iter().cycle().take(count).enumerate() {
-        let mut record = original.record().clone();
-        record.episode_id = super::format::RecordId::Int(i as u64 + 1);
-        // Valid: the record was accepted once, and only its id changed.
-        if let Ok(episode) = Episode::from_record(record) {
-            repeated.push(episode);
-        }
+        repeated.push(original.clone().renumbered(i as u64 + 1));
         if let Some(path) = truth.as_ref().and_then(|t| t.get(original.id())) {
             repeated_truth.push(((i + 1).to_string(), path));
         }

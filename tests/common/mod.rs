@@ -49,39 +49,12 @@ pub fn gaitgap_bin() -> PathBuf {
 
 /// Shared-memory segments created by process `pid`.
 pub fn segments_of(pid: u32) -> Vec<PathBuf> {
-    let prefix = format!("gaitgap-{pid}-");
-    std::fs::read_dir("/dev/shm")
-        .map(|dir| {
-            dir.filter_map(Result::ok)
-                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-                .map(|e| e.path())
-                .collect()
-        })
-        .unwrap_or_default()
+    gaitgap::process_stats::segments_of(pid)
 }
 
 /// Children of process `pid` (from /proc).
 pub fn children_of(pid: u32) -> Vec<u32> {
-    let mut out = Vec::new();
-    if let Ok(dir) = std::fs::read_dir("/proc") {
-        for entry in dir.filter_map(Result::ok) {
-            let Ok(child) = entry.file_name().to_string_lossy().parse::<u32>() else {
-                continue;
-            };
-            let Ok(stat) = std::fs::read_to_string(format!("/proc/{child}/stat")) else {
-                continue;
-            };
-            // Fields after the parenthesised command: state, ppid, …
-            let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else {
-                continue;
-            };
-            let fields: Vec<&str> = rest.split_whitespace().collect();
-            if fields.get(1).and_then(|p| p.parse::<u32>().ok()) == Some(pid) {
-                out.push(child);
-            }
-        }
-    }
-    out
+    gaitgap::process_stats::children_of(pid)
 }
 
 /// Polls `condition` every 10 ms until it holds or `timeout` passes.

@@ -3,7 +3,7 @@
 //! sampled: its resident memory, its sims' memory, open file descriptors, child processes and shared-memory
 //! segments. A resource that grows with the episode count is a leak; the table shows it.
 
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context};
 use gaitgap::episodes;
 use gaitgap::paths::ProjectPaths;
-use gaitgap::process_stats::{children_of, ProcessSample};
+use gaitgap::process_stats::{children_of, segments_of, ProcessSample};
 use serde::Serialize;
 
 /// Options of `gaitgap soak`.
@@ -49,11 +49,28 @@ struct SoakRow {
     sample: ProcessSample,
 }
 
-/// Finished episodes of the eval so far: the lines of its resume log.
-fn finished(run_dir: &Path) -> usize {
-    std::fs::File::open(run_dir.join("episodes.jsonl"))
-        .map(|file| std::io::BufReader::new(file).lines().count())
-        .unwrap_or(0)
+/// Finished episodes of the eval so far: the lines of its resume log, counted as they are appended (the log of a
+/// long soak is megabytes; reading it whole at every poll would load the machine being measured).
+#[derive(Default)]
+struct FinishedCount {
+    read_bytes: u64,
+    lines: usize,
+}
+
+impl FinishedCount {
+    fn update(&mut self, resume_log: &Path) -> usize {
+        use std::io::{Read, Seek, SeekFrom};
+        if let Ok(mut file) = std::fs::File::open(resume_log) {
+            let mut appended = Vec::new();
+            if file.seek(SeekFrom::Start(self.read_bytes)).is_ok()
+                && file.read_to_end(&mut appended).is_ok()
+            {
+                self.read_bytes += appended.len() as u64;
+                self.lines += appended.iter().filter(|&&b| b == b'\n').count();
+            }
+        }
+        self.lines
+    }
 }
 
 fn mib(bytes: u64) -> f64 {
@@ -126,13 +143,15 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
     let mut rows: Vec<SoakRow> = Vec::new();
     let mut sims_seen = std::collections::BTreeSet::new();
     let mut next = args.every;
+    let resume_log = run_dir.join("episodes.jsonl");
+    let mut finished = FinishedCount::default();
     let status = loop {
         if let Some(status) = child.try_wait()? {
             break status;
         }
         sims_seen.extend(children_of(pid));
         // The last sample comes before the run's own end, where workers and their sims stop by design.
-        if next < args.episodes && finished(&run_dir) >= next {
+        if next < args.episodes && finished.update(&resume_log) >= next {
             if let Some(sample) = ProcessSample::of(pid) {
                 let row = SoakRow {
                     episodes: next,
@@ -172,19 +191,12 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
         .into_iter()
         .filter(|&sim| Path::new(&format!("/proc/{sim}")).exists())
         .collect();
-    let prefix = format!("gaitgap-{pid}-");
-    let segments_left = std::fs::read_dir("/dev/shm")
-        .map(|dir| {
-            dir.filter_map(Result::ok)
-                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-                .count()
-        })
-        .unwrap_or(0);
+    let segments_left = segments_of(pid).len();
     println!(
         "eval exited {status} after {:.0} s; {} of {} episodes finished; left behind: {} sims, {segments_left} \
          segments",
         started.elapsed().as_secs_f64(),
-        finished(&run_dir),
+        finished.update(&resume_log),
         args.episodes,
         sims_left.len()
     );
