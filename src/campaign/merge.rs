@@ -371,16 +371,16 @@ pub fn merge(
     let wanted: Vec<(JobKey, usize)> = jobs.iter().map(|j| j.key.clone()).zip(of).collect();
     let mut union = union_of(shards, &wanted, count)?;
     let mut dir = RunDir::open(out, &campaign.run_identity()?)?;
-    if let Some(other) = dir
-        .finished()
-        .iter()
-        .find(|r| union.get(&r.key()) != Some(*r))
-    {
+    for key in dir.finished_keys() {
+        let held = dir.finished_job(&key)?;
+        if held.is_none() || union.get(&key) == held.as_ref() {
+            continue;
+        }
         return Err(MergeError::Out {
             out: out.clone(),
             problem: format!(
                 "already holds results that are not the shards' ({} among them); merge into a new folder",
-                describe(&other.key())
+                describe(&key)
             ),
         });
     }
@@ -395,14 +395,7 @@ pub fn merge(
             copy_tree(&logs, &out.join("mcap"))?;
         }
     }
-    let summary = write_reports(
-        campaign,
-        &set,
-        out,
-        &jobs,
-        dir.finished(),
-        merged_timings(shards),
-    )?;
+    let summary = write_reports(campaign, &set, out, &jobs, &dir, merged_timings(shards))?;
     Ok(CampaignRun {
         summary,
         out: out.clone(),

@@ -1,15 +1,17 @@
 //! Writing every report of a run directory from its finished jobs: `episodes.csv`, `cells.csv`, the predictions
 //! and `results.json`. A run, a resumed run, a shard and a merge of shards all write through here, over the jobs
 //! they cover in report order, so equal records give equal bytes (`this_run` apart).
+//!
+//! The records are read back from the run directory's resume log: the summaries keep each one without its path
+//! (under 1 kB), and the predictions, which need the paths, stream each file from the log to disk.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::episode_set::EpisodeSet;
-use super::job::{JobKey, JobRecord};
+use super::job::JobRecord;
 use super::job_list::ListedJob;
-use super::predictions::prediction_files;
-use super::run_dir::write_report;
+use super::predictions::{prediction_groups, write_predictions};
+use super::run_dir::{write_report, RunDir};
 use super::spec::Campaign;
 use super::summary::{
     cells_csv, episodes_csv, metric_variants, CellSummary, ErrorCounts, RunSummary, ThisRun,
@@ -29,14 +31,17 @@ pub fn write_reports(
     set: &EpisodeSet,
     out: &Path,
     jobs: &[ListedJob],
-    finished: &[JobRecord],
+    finished: &RunDir,
     this_run: ThisRun,
 ) -> Result<RunSummary, CampaignError> {
-    let by_key: BTreeMap<JobKey, &JobRecord> = finished.iter().map(|r| (r.key(), r)).collect();
-    let records: Vec<&JobRecord> = jobs
-        .iter()
-        .filter_map(|job| by_key.get(&job.key).copied())
-        .collect();
+    let mut pathless = Vec::new();
+    for job in jobs {
+        if let Some(mut record) = finished.finished_job(&job.key)? {
+            record.episode.agent_path = Vec::new();
+            pathless.push(record);
+        }
+    }
+    let records: Vec<&JobRecord> = pathless.iter().collect();
     let cells: Vec<CellSummary> = campaign
         .cells
         .iter()
@@ -71,8 +76,8 @@ pub fn write_reports(
         "cells.csv",
         cells_csv(&campaign.parameters, &summary.cells).as_bytes(),
     )?;
-    for (name, text) in prediction_files(&records, is_single(campaign)) {
-        write_report(out, &name, text.as_bytes())?;
+    for (name, keys) in prediction_groups(&records, is_single(campaign)) {
+        write_predictions(finished, &out.join(name), &keys)?;
     }
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
     write_report(out, "results.json", text.as_bytes())?;

@@ -4,10 +4,15 @@
 //! over the old one), so a run killed at any point leaves either the old or the new file, never half of one.
 //!
 //! Re-running into the same folder keeps every finished job; a folder holding another configuration is refused.
+//!
+//! A run holds only an index of its resume log in memory (each finished job's key and where its line lies), not the
+//! records: a record carries the episode's whole path (about 8 kB), so 100,000 of them would hold over a gigabyte.
+//! The reports read the records back from the log, one at a time.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::os::unix::fs::FileExt;
 use std::path::{Path, PathBuf};
 
 use super::job::{JobKey, JobRecord};
@@ -114,20 +119,56 @@ pub(super) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> RunDirError + '_
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), RunDirError> {
+    write_atomically_with(path, |out, tmp| out.write_all(bytes).map_err(io(tmp)))
+}
+
+/// Writes `path` through a temporary file in the same folder and a rename, `fill` writing the contents (given the
+/// temporary file's path, to name in its errors): a large report streams to disk instead of being built in memory.
+/// On an error the temporary file is removed and `path` is left as it was.
+pub fn write_atomically_with(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<File>, &Path) -> Result<(), RunDirError>,
+) -> Result<(), RunDirError> {
     let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
     tmp_name.push(".tmp");
     let tmp = path.with_file_name(tmp_name);
-    let mut file = File::create(&tmp).map_err(io(&tmp))?;
-    file.write_all(bytes).map_err(io(&tmp))?;
-    file.sync_data().map_err(io(&tmp))?;
+    let written = File::create(&tmp).map_err(io(&tmp)).and_then(|file| {
+        let mut out = BufWriter::new(file);
+        fill(&mut out, &tmp)?;
+        let file = out.into_inner().map_err(|e| io(&tmp)(e.into_error()))?;
+        file.sync_data().map_err(io(&tmp))
+    });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Where a finished job's line lies in the resume log.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct LogSpan {
+    /// Byte offset of the line.
+    offset: u64,
+    /// Bytes of the line, newline excluded.
+    len: usize,
+    /// 1-based line number, for errors.
+    line: usize,
 }
 
 /// The run directory of one campaign.
 #[derive(Debug)]
 pub struct RunDir {
     dir: PathBuf,
-    finished: Vec<JobRecord>,
+    /// The finished jobs: where each one's (last) line lies in the log.
+    index: BTreeMap<JobKey, LogSpan>,
+    /// Lines in the log (a job run twice into the folder counts twice).
+    lines: usize,
+    /// Length of the log [bytes]: where the next line goes.
+    log_len: u64,
+    /// Lines of the log, blank ones included: the next line's number is one more.
+    log_lines: usize,
+    /// The log, opened to read and to append.
     log: File,
     /// Held while open: one process writes a run directory at a time.
     _lock: File,
@@ -152,16 +193,19 @@ impl RunDir {
             write_atomically(&identity_path, text.as_bytes())?;
         }
         let log_path = dir.join(RESUME_LOG);
-        let finished = if log_path.exists() {
-            read_log(&log_path)?
-        } else {
-            Vec::new()
-        };
-        // Rewrite the log without a torn last line before appending to it.
-        let log = rewrite_log(&log_path, &finished)?;
+        let log = OpenOptions::new()
+            .create(true)
+            .read(true)
+            .append(true)
+            .open(&log_path)
+            .map_err(io(&log_path))?;
+        let indexed = index_log(&log, &log_path)?;
         Ok(RunDir {
             dir: dir.to_path_buf(),
-            finished,
+            index: indexed.index,
+            lines: indexed.lines,
+            log_len: indexed.len,
+            log_lines: indexed.physical_lines,
             log,
             _lock: lock,
         })
@@ -169,29 +213,74 @@ impl RunDir {
 
     /// Keys of the jobs already finished.
     pub fn finished_keys(&self) -> BTreeSet<JobKey> {
-        self.finished.iter().map(JobRecord::key).collect()
+        self.index.keys().cloned().collect()
     }
 
-    /// Every finished job, in the order they finished.
-    pub fn finished(&self) -> &[JobRecord] {
-        &self.finished
+    /// Finished jobs recorded in the folder (lines of the resume log).
+    pub fn finished_count(&self) -> usize {
+        self.lines
+    }
+
+    /// The finished job `key` (its last record), read back from the resume log; `None` if it has not finished.
+    pub fn finished_job(&self, key: &JobKey) -> Result<Option<JobRecord>, RunDirError> {
+        let Some(span) = self.index.get(key) else {
+            return Ok(None);
+        };
+        let path = self.dir.join(RESUME_LOG);
+        let mut line = vec![0; span.len];
+        self.log
+            .read_exact_at(&mut line, span.offset)
+            .map_err(io(&path))?;
+        serde_json::from_slice(&line)
+            .map(Some)
+            .map_err(|e| RunDirError::Corrupt {
+                path,
+                line: span.line,
+                message: format!("changed while this run had the folder open ({e})"),
+            })
     }
 
     /// Records a finished job durably (appended and flushed to disk before this returns).
     pub fn record(&mut self, record: JobRecord) -> Result<(), RunDirError> {
         let path = self.dir.join(RESUME_LOG);
         let mut line = serde_json::to_string(&record).unwrap_or_default();
+        let span = LogSpan {
+            offset: self.log_len,
+            len: line.len(),
+            line: self.log_lines + 1,
+        };
         line.push('\n');
         self.log.write_all(line.as_bytes()).map_err(io(&path))?;
         self.log.sync_data().map_err(io(&path))?;
-        self.finished.push(record);
+        self.index.insert(record.key(), span);
+        self.lines += 1;
+        self.log_len += line.len() as u64;
+        self.log_lines += 1;
         Ok(())
     }
 
     /// Replaces the resume log by `records` (atomically; a merge writes the union of its shards' logs).
     pub fn replace_log(&mut self, records: Vec<JobRecord>) -> Result<(), RunDirError> {
-        self.log = rewrite_log(&self.dir.join(RESUME_LOG), &records)?;
-        self.finished = records;
+        let path = self.dir.join(RESUME_LOG);
+        write_atomically_with(&path, |out, tmp| {
+            for record in &records {
+                serde_json::to_writer(&mut *out, record)
+                    .map_err(|e| io(tmp)(std::io::Error::from(e)))?;
+                out.write_all(b"\n").map_err(io(tmp))?;
+            }
+            Ok(())
+        })?;
+        drop(records);
+        self.log = OpenOptions::new()
+            .read(true)
+            .append(true)
+            .open(&path)
+            .map_err(io(&path))?;
+        let indexed = index_log(&self.log, &path)?;
+        self.index = indexed.index;
+        self.lines = indexed.lines;
+        self.log_len = indexed.len;
+        self.log_lines = indexed.physical_lines;
         Ok(())
     }
 
@@ -204,17 +293,6 @@ impl RunDir {
     pub fn dir(&self) -> &Path {
         &self.dir
     }
-}
-
-/// Writes `records` as the resume log at `path` (atomically) and opens it for appending.
-fn rewrite_log(path: &Path, records: &[JobRecord]) -> Result<File, RunDirError> {
-    let mut text = String::new();
-    for record in records {
-        text.push_str(&serde_json::to_string(record).unwrap_or_default());
-        text.push('\n');
-    }
-    write_atomically(path, text.as_bytes())?;
-    OpenOptions::new().append(true).open(path).map_err(io(path))
 }
 
 /// Writes `bytes` as `name` in `dir`, atomically (creating sub-folders of `name`).
@@ -251,29 +329,125 @@ pub fn read_resume_log(dir: &Path) -> Result<Vec<JobRecord>, RunDirError> {
 /// Reads a resume log, dropping a torn last line (a run killed mid-write); any other bad line is an error.
 fn read_log(path: &Path) -> Result<Vec<JobRecord>, RunDirError> {
     let file = File::open(path).map_err(io(path))?;
-    let lines: Vec<String> = BufReader::new(file)
-        .lines()
-        .collect::<Result<_, _>>()
-        .map_err(io(path))?;
-    let last = lines.iter().rposition(|l| !l.trim().is_empty());
     let mut records = Vec::new();
-    for (i, line) in lines.iter().enumerate() {
-        if line.trim().is_empty() {
-            continue;
+    visit_log(&file, path, |record, _| records.push(record))?;
+    Ok(records)
+}
+
+/// What [`index_log`] found.
+struct IndexedLog {
+    index: BTreeMap<JobKey, LogSpan>,
+    /// Records.
+    lines: usize,
+    /// Lines, blank ones included.
+    physical_lines: usize,
+    /// Bytes.
+    len: u64,
+}
+
+/// Indexes the resume log `file` (open to read and append): each job's last line. A torn last line (a run killed
+/// mid-write) is cut off and a last line without its newline gets one, so appending continues a well-formed log.
+fn index_log(file: &File, path: &Path) -> Result<IndexedLog, RunDirError> {
+    let mut index = BTreeMap::new();
+    let mut lines = 0;
+    let end = visit_log(file, path, |record, span| {
+        index.insert(record.key(), span);
+        lines += 1;
+    })?;
+    let mut len = end.good_len;
+    if end.good_len < end.file_len {
+        file.set_len(end.good_len).map_err(io(path))?;
+    } else if end.missing_newline {
+        let mut append: &File = file;
+        append.write_all(b"\n").map_err(io(path))?;
+        len += 1;
+    }
+    if len != end.file_len {
+        file.sync_data().map_err(io(path))?;
+    }
+    Ok(IndexedLog {
+        index,
+        lines,
+        physical_lines: end.good_lines,
+        len,
+    })
+}
+
+/// Where a resume log's good part ends.
+struct LogEnd {
+    /// Bytes up to the end of the last good line (its newline included, if it has one).
+    good_len: u64,
+    /// Lines up to there, blank ones included.
+    good_lines: usize,
+    /// Bytes in the file.
+    file_len: u64,
+    /// Whether the last good line lacks its newline.
+    missing_newline: bool,
+}
+
+/// Calls `each` with every record of the resume log `file` and its line's span, in order; a bad line is an error
+/// unless it is the last non-blank one (a torn write), which ends the good part.
+fn visit_log(
+    file: &File,
+    path: &Path,
+    mut each: impl FnMut(JobRecord, LogSpan),
+) -> Result<LogEnd, RunDirError> {
+    let mut reader = BufReader::new(file);
+    let mut line = Vec::new();
+    let (mut offset, mut number) = (0u64, 0usize);
+    let mut end = LogEnd {
+        good_len: 0,
+        good_lines: 0,
+        file_len: 0,
+        missing_newline: false,
+    };
+    // A line that did not parse: fatal if any non-blank line follows it.
+    let mut torn: Option<(usize, String)> = None;
+    loop {
+        line.clear();
+        let read = reader.read_until(b'\n', &mut line).map_err(io(path))?;
+        if read == 0 {
+            break;
         }
-        match serde_json::from_str::<JobRecord>(line) {
-            Ok(record) => records.push(record),
-            Err(_) if Some(i) == last => {}
-            Err(e) => {
+        number += 1;
+        let has_newline = line.last() == Some(&b'\n');
+        let text = if has_newline {
+            &line[..line.len() - 1]
+        } else {
+            &line[..]
+        };
+        let blank = text.iter().all(u8::is_ascii_whitespace);
+        if !blank {
+            if let Some((line, message)) = torn.take() {
                 return Err(RunDirError::Corrupt {
                     path: path.to_path_buf(),
-                    line: i + 1,
-                    message: e.to_string(),
-                })
+                    line,
+                    message,
+                });
+            }
+            match serde_json::from_slice::<JobRecord>(text) {
+                Ok(record) => {
+                    each(
+                        record,
+                        LogSpan {
+                            offset,
+                            len: text.len(),
+                            line: number,
+                        },
+                    );
+                    end.missing_newline = !has_newline;
+                }
+                Err(e) => torn = Some((number, e.to_string())),
             }
         }
+        offset += read as u64;
+        if torn.is_none() {
+            end.good_len = offset;
+            end.good_lines = number;
+        }
     }
-    Ok(records)
+    end.file_len = offset;
+    Ok(end)
 }
 
 #[cfg(test)]
@@ -324,7 +498,7 @@ mod tests {
         );
         std::fs::write(dir.join(RESUME_LOG), "{\"cell_id\": \"h1\", \"episo").unwrap();
         let reopened = RunDir::open(&dir, &identity).unwrap();
-        assert!(reopened.finished().is_empty());
+        assert_eq!(reopened.finished_count(), 0);
         assert_eq!(std::fs::read_to_string(dir.join(RESUME_LOG)).unwrap(), "");
         // One writer at a time: a second open while the first is held is refused, and allowed once it closes.
         let err = RunDir::open(&dir, &identity).unwrap_err();
@@ -365,6 +539,65 @@ mod tests {
         }
     }
 
+    /// The run holds only the index: every record reads back from the log as it was recorded, before and after a
+    /// reopen, the later of two records of one job wins, and a log whose last line lacks its newline or is torn
+    /// is repaired so appending continues it.
+    #[test]
+    fn records_read_back_from_the_log_and_a_damaged_end_is_repaired() {
+        let dir = std::env::temp_dir().join(format!("gaitgap-rundir-index-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let identity = serde_json::json!({"robot": "h1"});
+        let mut run = RunDir::open(&dir, &identity).unwrap();
+        for id in 1..=3 {
+            run.record(record(id)).unwrap();
+        }
+        let mut again = record(2);
+        again.attempts = 2;
+        run.record(again.clone()).unwrap();
+        assert_eq!(run.finished_count(), 4);
+        assert_eq!(
+            run.finished_job(&record(2).key()).unwrap(),
+            Some(again.clone())
+        );
+        assert_eq!(run.finished_job(&record(9).key()).unwrap(), None);
+        drop(run);
+        let log = dir.join(RESUME_LOG);
+        let text = std::fs::read_to_string(&log).unwrap();
+        // No newline after the last record, and a blank line in the middle.
+        let damaged = text.trim_end().replacen('\n', "\n\n", 1);
+        std::fs::write(&log, &damaged).unwrap();
+        let mut run = RunDir::open(&dir, &identity).unwrap();
+        assert_eq!(run.finished_count(), 4);
+        run.record(record(4)).unwrap();
+        for (id, expected) in [
+            (1, record(1)),
+            (2, again.clone()),
+            (3, record(3)),
+            (4, record(4)),
+        ] {
+            assert_eq!(run.finished_job(&record(id).key()).unwrap(), Some(expected));
+        }
+        drop(run);
+        // A torn write after good lines is cut off; the lines before it stay.
+        let mut text = std::fs::read_to_string(&log).unwrap();
+        let good = text.clone();
+        text.push_str("{\"cell_id\": \"h1\", \"epi");
+        std::fs::write(&log, &text).unwrap();
+        let mut run = RunDir::open(&dir, &identity).unwrap();
+        assert_eq!(std::fs::read_to_string(&log).unwrap(), good);
+        run.record(record(5)).unwrap();
+        assert_eq!(run.finished_job(&record(5).key()).unwrap(), Some(record(5)));
+        assert_eq!(run.finished_job(&record(4).key()).unwrap(), Some(record(4)));
+        assert_eq!(run.finished_keys().len(), 5);
+        drop(run);
+        // A bad line followed by a good one is corruption, named by its line.
+        let lines: Vec<&str> = good.lines().collect();
+        std::fs::write(&log, format!("{}\nnot json\n{}\n", lines[0], lines[2])).unwrap();
+        let err = RunDir::open(&dir, &identity).unwrap_err();
+        assert!(err.to_string().contains("line 2"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     /// A full disk under the resume log (`/dev/full`: every write fails with ENOSPC): the error names the log and
     /// says why, and what was recorded before stays, for a resumed run to keep.
     #[test]
@@ -389,7 +622,11 @@ mod tests {
         assert!(err.to_string().contains("episodes.jsonl"), "{err}");
         drop(run);
         let reopened = RunDir::open(&dir, &identity).unwrap();
-        assert_eq!(reopened.finished(), &[record(1)]);
+        assert_eq!(reopened.finished_count(), 1);
+        assert_eq!(
+            reopened.finished_job(&record(1).key()).unwrap(),
+            Some(record(1))
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -380,7 +380,7 @@ pub fn run(
                     record_error = Some(CampaignError::Storage {
                         path,
                         message,
-                        kept: dir.finished().len(),
+                        kept: dir.finished_count(),
                         out: campaign.out.clone(),
                     });
                     return ControlFlow::Break(());
@@ -391,7 +391,7 @@ pub fn run(
             sim_total += record.episode.sim_time_s;
             let last = record.clone();
             if let Err(e) = dir.record(record) {
-                record_error = Some(saving_error(e, dir.finished().len(), &campaign.out));
+                record_error = Some(saving_error(e, dir.finished_count(), &campaign.out));
                 return ControlFlow::Break(());
             }
             on_progress(&Progress {
@@ -425,18 +425,12 @@ pub fn run(
         episodes_per_minute: per_wall(60.0 * run_now as f64),
         real_time_factor: per_wall(sim_total),
     };
-    let summary = write_reports(
-        campaign,
-        &plan.set,
-        dir.dir(),
-        &jobs,
-        dir.finished(),
-        this_run,
-    )
-    .map_err(|e| match e {
-        CampaignError::RunDir(e) => saving_error(e, dir.finished().len(), &campaign.out),
-        other => other,
-    })?;
+    let summary = write_reports(campaign, &plan.set, dir.dir(), &jobs, &dir, this_run).map_err(
+        |e| match e {
+            CampaignError::RunDir(e) => saving_error(e, dir.finished_count(), &campaign.out),
+            other => other,
+        },
+    )?;
     if interrupt::requested() {
         return Err(CampaignError::Interrupted {
             done: kept + run_now,
