@@ -243,3 +243,57 @@ fn sigkill_of_a_run_leaves_no_sim_and_the_next_run_removes_its_segment() {
         );
     }
 }
+
+/// `gaitgap soak` watches an eval it started: a SIGTERM to the soak reaches the eval once (its own process group,
+/// so a terminal's Ctrl-C does not reach it twice), which unwinds as a signalled eval does; the soak exits 143.
+#[test]
+fn sigterm_to_a_soak_stops_its_eval_keeping_what_finished() {
+    let out = scratch("soak-term");
+    let mut child = Command::new(common::gaitgap_bin())
+        .args([
+            "soak",
+            "--robot",
+            "h1",
+            "--exec",
+            "flash",
+            "--episodes",
+            "40",
+        ])
+        .args(["--every", "10", "--workers", "1", "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn gaitgap soak");
+    let soak = child.id();
+    let run = out.join("run");
+    let (mut eval, mut sims) = (None, Vec::new());
+    let reached = common::wait_for(HANG_GUARD, || {
+        if child.try_wait().ok().flatten().is_some() {
+            return true;
+        }
+        eval = common::children_of(soak).first().copied();
+        sims = eval.map(common::children_of).unwrap_or_default();
+        logged(&run) >= 1 && !sims.is_empty()
+    });
+    assert!(reached, "no job recorded in {}", run.display());
+    assert!(
+        child.try_wait().ok().flatten().is_none(),
+        "the soak ended before it could be signalled"
+    );
+    let eval = eval.expect("the eval runs");
+    signal(soak, libc::SIGTERM);
+    let (output, stderr) = finish(child);
+    assert_eq!(output.status.code(), Some(143), "{stderr}");
+    assert!(stderr.contains("exit status: 143"), "{stderr}");
+    let eval_log = std::fs::read_to_string(out.join("eval.log")).expect("eval.log");
+    assert!(eval_log.contains("interrupted"), "{eval_log}");
+    assert!(
+        common::wait_for(HANG_GUARD, || !common::alive(eval)),
+        "eval {eval} left running"
+    );
+    assert_nothing_left(eval, &sims);
+    let kept = logged(&run);
+    assert!((1..40).contains(&kept), "{kept} jobs recorded");
+    assert_logs_valid_or_recoverable(&run);
+}

@@ -187,6 +187,19 @@ impl SimProcess {
     }
 }
 
+/// Sends `signal` to the process `pid` (a child this process started: a wrapper passing a SIGTERM on to the run it
+/// watches, so the run unwinds as it would if the scheduler had signalled it directly).
+pub fn send_signal(pid: u32, signal: i32) -> std::io::Result<()> {
+    let pid =
+        i32::try_from(pid).map_err(|_| std::io::Error::from(std::io::ErrorKind::InvalidInput))?;
+    // SAFETY: kill(2) takes plain integers and touches no memory of this process.
+    if unsafe { libc::kill(pid, signal) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 impl Drop for SimProcess {
     fn drop(&mut self) {
         self.kill();

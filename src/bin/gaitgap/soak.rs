@@ -119,6 +119,9 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
     command
         .stdout(Stdio::from(log_file.try_clone()?))
         .stderr(Stdio::from(log_file));
+    // Its own process group: a Ctrl-C at the terminal reaches only the soak, which passes it on once (a second
+    // signal would make the eval exit at once instead of unwinding).
+    std::os::unix::process::CommandExt::process_group(&mut command, 0);
     let started = Instant::now();
     let mut child = command.spawn().context("starting gaitgap eval")?;
     let pid = child.id();
@@ -131,7 +134,7 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
         args.every,
         eval_log.display()
     );
-    println!("| episodes | elapsed (s) | RSS (MB) | sims | sims' RSS (MB) | fds | /dev/shm |");
+    println!("| episodes | elapsed (s) | RSS (MiB) | sims | sims' RSS (MiB) | fds | /dev/shm |");
     println!("|---:|---:|---:|---:|---:|---:|---:|");
     let csv_path = args.out.join("soak.csv");
     let mut csv = std::fs::File::create(&csv_path)
@@ -145,9 +148,16 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
     let mut next = args.every;
     let resume_log = run_dir.join("episodes.jsonl");
     let mut finished = FinishedCount::default();
+    let mut forwarded = false;
     let status = loop {
         if let Some(status) = child.try_wait()? {
             break status;
+        }
+        // A SIGTERM or Ctrl-C to the soak stops the eval the same way (it keeps what finished and exits 143/130).
+        if let (false, Some(signal)) = (forwarded, gaitgap::bridge::interrupt::signal()) {
+            gaitgap::bridge::process::send_signal(pid, signal)
+                .with_context(|| format!("passing the signal on to the eval (pid {pid})"))?;
+            forwarded = true;
         }
         sims_seen.extend(children_of(pid));
         // The last sample comes before the run's own end, where workers and their sims stop by design.
@@ -203,7 +213,7 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
     if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
         let (a, b) = (&first.sample, &last.sample);
         println!(
-            "from episode {} to {}: RSS {:+.1} MB, sims' RSS {:+.1} MB, fds {:+}, sims {:+}, segments {:+}",
+            "from episode {} to {}: RSS {:+.1} MiB, sims' RSS {:+.1} MiB, fds {:+}, sims {:+}, segments {:+}",
             first.episodes,
             last.episodes,
             mib(b.rss_bytes) - mib(a.rss_bytes),
