@@ -13,6 +13,8 @@ mod generate;
 mod layout;
 mod log_args;
 mod log_tools;
+#[allow(unsafe_code)]
+mod malloc_policy;
 mod merge;
 mod policy_args;
 mod progress;
@@ -115,6 +117,7 @@ impl WaitArg {
 }
 
 fn main() {
+    malloc_policy::pin_mmap_threshold();
     if let Err(err) = gaitgap::bridge::interrupt::install() {
         eprintln!("gaitgap: warning: cannot install the Ctrl-C handler: {err}");
     }
