@@ -160,14 +160,8 @@ struct LogSpan {
 #[derive(Debug)]
 pub struct RunDir {
     dir: PathBuf,
-    /// The finished jobs: where each one's (last) line lies in the log.
-    index: BTreeMap<JobKey, LogSpan>,
-    /// Lines in the log (a job run twice into the folder counts twice).
-    lines: usize,
-    /// Length of the log [bytes]: where the next line goes.
-    log_len: u64,
-    /// Lines of the log, blank ones included: the next line's number is one more.
-    log_lines: usize,
+    /// Where each finished job's line lies in the log.
+    index: IndexedLog,
     /// The log, opened to read and to append.
     log: File,
     /// Held while open: one process writes a run directory at a time.
@@ -193,19 +187,10 @@ impl RunDir {
             write_atomically(&identity_path, text.as_bytes())?;
         }
         let log_path = dir.join(RESUME_LOG);
-        let log = OpenOptions::new()
-            .create(true)
-            .read(true)
-            .append(true)
-            .open(&log_path)
-            .map_err(io(&log_path))?;
-        let indexed = index_log(&log, &log_path)?;
+        let (log, index) = open_log(&log_path)?;
         Ok(RunDir {
             dir: dir.to_path_buf(),
-            index: indexed.index,
-            lines: indexed.lines,
-            log_len: indexed.len,
-            log_lines: indexed.physical_lines,
+            index,
             log,
             _lock: lock,
         })
@@ -213,17 +198,17 @@ impl RunDir {
 
     /// Keys of the jobs already finished.
     pub fn finished_keys(&self) -> BTreeSet<JobKey> {
-        self.index.keys().cloned().collect()
+        self.index.spans.keys().cloned().collect()
     }
 
     /// Finished jobs recorded in the folder (lines of the resume log).
     pub fn finished_count(&self) -> usize {
-        self.lines
+        self.index.records
     }
 
     /// The finished job `key` (its last record), read back from the resume log; `None` if it has not finished.
     pub fn finished_job(&self, key: &JobKey) -> Result<Option<JobRecord>, RunDirError> {
-        let Some(span) = self.index.get(key) else {
+        let Some(span) = self.index.spans.get(key) else {
             return Ok(None);
         };
         let path = self.dir.join(RESUME_LOG);
@@ -245,17 +230,17 @@ impl RunDir {
         let path = self.dir.join(RESUME_LOG);
         let mut line = serde_json::to_string(&record).unwrap_or_default();
         let span = LogSpan {
-            offset: self.log_len,
+            offset: self.index.len,
             len: line.len(),
-            line: self.log_lines + 1,
+            line: self.index.lines + 1,
         };
         line.push('\n');
         self.log.write_all(line.as_bytes()).map_err(io(&path))?;
         self.log.sync_data().map_err(io(&path))?;
-        self.index.insert(record.key(), span);
-        self.lines += 1;
-        self.log_len += line.len() as u64;
-        self.log_lines += 1;
+        self.index.spans.insert(record.key(), span);
+        self.index.records += 1;
+        self.index.len += line.len() as u64;
+        self.index.lines += 1;
         Ok(())
     }
 
@@ -271,16 +256,7 @@ impl RunDir {
             Ok(())
         })?;
         drop(records);
-        self.log = OpenOptions::new()
-            .read(true)
-            .append(true)
-            .open(&path)
-            .map_err(io(&path))?;
-        let indexed = index_log(&self.log, &path)?;
-        self.index = indexed.index;
-        self.lines = indexed.lines;
-        self.log_len = indexed.len;
-        self.log_lines = indexed.physical_lines;
+        (self.log, self.index) = open_log(&path)?;
         Ok(())
     }
 
@@ -334,25 +310,39 @@ fn read_log(path: &Path) -> Result<Vec<JobRecord>, RunDirError> {
     Ok(records)
 }
 
-/// What [`index_log`] found.
+/// The index of a resume log.
+#[derive(Debug)]
 struct IndexedLog {
-    index: BTreeMap<JobKey, LogSpan>,
-    /// Records.
+    /// Each finished job's (last) line.
+    spans: BTreeMap<JobKey, LogSpan>,
+    /// Records (a job run twice into the folder counts twice).
+    records: usize,
+    /// Lines, blank ones included: the next line's number is one more.
     lines: usize,
-    /// Lines, blank ones included.
-    physical_lines: usize,
-    /// Bytes.
+    /// Bytes: where the next line goes.
     len: u64,
+}
+
+/// Opens (creating) the resume log at `path` to read and append, repaired and indexed by [`index_log`].
+fn open_log(path: &Path) -> Result<(File, IndexedLog), RunDirError> {
+    let log = OpenOptions::new()
+        .create(true)
+        .read(true)
+        .append(true)
+        .open(path)
+        .map_err(io(path))?;
+    let index = index_log(&log, path)?;
+    Ok((log, index))
 }
 
 /// Indexes the resume log `file` (open to read and append): each job's last line. A torn last line (a run killed
 /// mid-write) is cut off and a last line without its newline gets one, so appending continues a well-formed log.
 fn index_log(file: &File, path: &Path) -> Result<IndexedLog, RunDirError> {
-    let mut index = BTreeMap::new();
-    let mut lines = 0;
+    let mut spans = BTreeMap::new();
+    let mut records = 0;
     let end = visit_log(file, path, |record, span| {
-        index.insert(record.key(), span);
-        lines += 1;
+        spans.insert(record.key(), span);
+        records += 1;
     })?;
     let mut len = end.good_len;
     if end.good_len < end.file_len {
@@ -366,9 +356,9 @@ fn index_log(file: &File, path: &Path) -> Result<IndexedLog, RunDirError> {
         file.sync_data().map_err(io(path))?;
     }
     Ok(IndexedLog {
-        index,
-        lines,
-        physical_lines: end.good_lines,
+        spans,
+        records,
+        lines: end.good_lines,
         len,
     })
 }
