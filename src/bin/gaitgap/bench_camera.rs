@@ -162,6 +162,8 @@ fn preset_row(
     let command = JointCommand::zeros(session.robot.joints.joints().len());
     let (mut render, mut jpeg, mut png, mut jpeg_kb, mut png_kb) =
         (vec![], vec![], vec![], vec![], vec![]);
+    // As the remote client does: one depth encoder for all frames.
+    let mut depth_encoder = encode::DepthPngEncoder::default();
     for _ in 0..args.frames.max(1) {
         let t = Instant::now();
         let frame = session.render_now(&command)?;
@@ -171,7 +173,9 @@ fn preset_row(
         let j = encode::jpeg(&frame.rgb, k.width, k.height, 90).map_err(anyhow::Error::msg)?;
         jpeg.push(ms(t));
         let t = Instant::now();
-        let p = encode::depth_png(&frame.depth_m, k.width, k.height).map_err(anyhow::Error::msg)?;
+        let p = depth_encoder
+            .encode(&frame.depth_m, k.width, k.height)
+            .map_err(anyhow::Error::msg)?;
         png.push(ms(t));
         jpeg_kb.push(j.len() as f64 / 1024.0);
         png_kb.push(p.len() as f64 / 1024.0);

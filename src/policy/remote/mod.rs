@@ -36,6 +36,8 @@ pub struct RemotePolicy {
     instruction: String,
     /// Requests sent in this episode (the next one's `idx`; the first carries `reset: true`).
     requests: usize,
+    /// Keeps the depth PNG's sample buffer from one decision to the next.
+    depth_encoder: encode::DepthPngEncoder,
 }
 
 impl RemotePolicy {
@@ -54,6 +56,7 @@ impl RemotePolicy {
             episode_id: String::new(),
             instruction: String::new(),
             requests: 0,
+            depth_encoder: encode::DepthPngEncoder::default(),
         }
     }
 
@@ -105,18 +108,17 @@ impl Policy for RemotePolicy {
             },
         )?;
         let depth = if self.config.protocol.sends_depth() {
-            Some(
-                encode::depth_png(&frame.depth_m, k.width, k.height).map_err(|message| {
-                    self.failed(
-                        RemoteError::Encode {
-                            url: url.clone(),
-                            what: "depth PNG",
-                            message,
-                        }
-                        .to_string(),
-                    )
-                })?,
-            )
+            let encoded = self.depth_encoder.encode(&frame.depth_m, k.width, k.height);
+            Some(encoded.map_err(|message| {
+                self.failed(
+                    RemoteError::Encode {
+                        url: url.clone(),
+                        what: "depth PNG",
+                        message,
+                    }
+                    .to_string(),
+                )
+            })?)
         } else {
             None
         };
