@@ -286,6 +286,11 @@ fn sigterm_to_a_soak_stops_its_eval_keeping_what_finished() {
     let (output, stderr) = finish(child);
     assert_eq!(output.status.code(), Some(143), "{stderr}");
     assert!(stderr.contains("exit status: 143"), "{stderr}");
+    // Reported as the stop it was, not as a failed eval.
+    assert!(
+        stderr.contains("the signal passed on to it") && !stderr.contains("eval failed"),
+        "{stderr}"
+    );
     let eval_log = std::fs::read_to_string(out.join("eval.log")).expect("eval.log");
     assert!(eval_log.contains("interrupted"), "{eval_log}");
     assert!(

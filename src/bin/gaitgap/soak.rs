@@ -225,6 +225,16 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<()> {
     }
     println!("samples in {}", csv_path.display());
     if !status.success() {
+        if forwarded {
+            // Not a failure of the eval: it stopped as asked, keeping what finished.
+            bail!(
+                "the soak was stopped: gaitgap eval ended on the signal passed on to it ({status}), with {} \
+                 episodes kept in {}; its output is in {}",
+                finished.update(&resume_log),
+                run_dir.display(),
+                eval_log.display()
+            );
+        }
         bail!(
             "gaitgap eval failed ({status}); its output is in {}",
             eval_log.display()
