@@ -23,22 +23,16 @@ fn dims(side: u32) -> Result<u16, String> {
     u16::try_from(side).map_err(|_| format!("image side {side} px is too large for JPEG"))
 }
 
-/// `depth_m` (H×W, row-major, metres) as a 16-bit grayscale PNG of round(metres × 10000), clipped to 0–65535
-/// (non-finite depths become 0, "no reading"). One-off; a client encoding every decision keeps a
-/// [`DepthPngEncoder`].
-pub fn depth_png(depth_m: &[f32], width: u32, height: u32) -> Result<Vec<u8>, String> {
-    DepthPngEncoder::default().encode(depth_m, width, height)
-}
-
-/// Encodes depth PNGs as [`depth_png`] does, keeping its 2 bytes-a-pixel sample buffer between frames (a fresh
-/// one at 640×480 is 600 KiB of new pages every decision).
+/// Encodes depth images as 16-bit grayscale PNGs, keeping its 2 bytes-a-pixel sample buffer between frames (a
+/// fresh one at 640×480 is 600 KiB of new pages every decision).
 #[derive(Debug, Default)]
 pub struct DepthPngEncoder {
     samples: Vec<u8>,
 }
 
 impl DepthPngEncoder {
-    /// The PNG of one depth image; see [`depth_png`].
+    /// `depth_m` (H×W, row-major, metres) as a 16-bit grayscale PNG of round(metres × 10000), clipped to 0–65535
+    /// (non-finite depths become 0, "no reading").
     pub fn encode(&mut self, depth_m: &[f32], width: u32, height: u32) -> Result<Vec<u8>, String> {
         if depth_m.len() != width as usize * height as usize {
             return Err(format!(
@@ -92,7 +86,7 @@ mod tests {
     #[test]
     fn depth_png_round_trips_to_a_tenth_of_a_millimetre_and_saturates() {
         let depth = [0.5f32, 1.23456, 6.5, 9.0, f32::NAN, 0.0];
-        let bytes = depth_png(&depth, 3, 2).unwrap();
+        let bytes = DepthPngEncoder::default().encode(&depth, 3, 2).unwrap();
         let mut reader = png::Decoder::new(&bytes[..]).read_info().unwrap();
         let mut buf = vec![0u8; reader.output_buffer_size()];
         let info = reader.next_frame(&mut buf).unwrap();
@@ -107,7 +101,10 @@ mod tests {
         }
         assert_eq!(back[3], 6.5535);
         assert_eq!(back[4], 0.0);
-        assert!(depth_png(&depth, 4, 2).unwrap_err().contains("6 values"));
+        assert!(DepthPngEncoder::default()
+            .encode(&depth, 4, 2)
+            .unwrap_err()
+            .contains("6 values"));
     }
 
     /// The reference the PNG's units are defined by.
@@ -160,12 +157,12 @@ mod tests {
         let mut encoder = DepthPngEncoder::default();
         assert_eq!(
             encoder.encode(&first, 4, 3).unwrap(),
-            depth_png(&first, 4, 3).unwrap()
+            DepthPngEncoder::default().encode(&first, 4, 3).unwrap()
         );
         // A smaller frame after a larger one: no stale samples.
         assert_eq!(
             encoder.encode(&second, 3, 2).unwrap(),
-            depth_png(&second, 3, 2).unwrap()
+            DepthPngEncoder::default().encode(&second, 3, 2).unwrap()
         );
     }
 }
