@@ -47,6 +47,11 @@ impl ProcessSample {
 /// A `kB` field of `/proc/<pid>/status`.
 fn status_kib(pid: u32, field: &str) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    kib_field(&status, field)
+}
+
+/// A `kB` field of the text of a `/proc/<pid>/status`.
+fn kib_field(status: &str, field: &str) -> Option<u64> {
     let line = status.lines().find(|line| line.starts_with(field))?;
     line.split_whitespace().nth(1)?.parse().ok()
 }
@@ -112,6 +117,17 @@ mod tests {
         child.kill().expect("kill");
         child.wait().expect("reaped");
         assert!(ProcessSample::of(u32::MAX).is_none());
-        assert!(peak_rss_bytes(std::process::id()).is_some_and(|peak| peak >= sample.rss_bytes));
+        assert!(peak_rss_bytes(std::process::id()).is_some_and(|peak| peak > 1 << 20));
+        assert!(peak_rss_bytes(u32::MAX).is_none());
+        // The peak is at least the RSS of the same reading, not of an earlier one: the other tests of this binary
+        // run on other threads, and the kernel neither refreshes its high-water mark on every change of the RSS
+        // nor counts the RSS exactly (per-CPU counters), so memory released between two readings can leave the
+        // earlier RSS above the later peak. The comparison with `sample` failed that way under a full suite.
+        let status = std::fs::read_to_string("/proc/self/status").expect("own status");
+        let (rss, peak) = (kib_field(&status, "VmRSS:"), kib_field(&status, "VmHWM:"));
+        assert!(
+            rss.zip(peak).is_some_and(|(rss, peak)| peak >= rss),
+            "VmRSS {rss:?} kB, VmHWM {peak:?} kB"
+        );
     }
 }
