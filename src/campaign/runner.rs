@@ -28,7 +28,7 @@ use crate::log::EpisodeLogMeta;
 use crate::noise::EpisodeNoise;
 use crate::paths::ProjectPaths;
 use crate::policy::remote::RemotePolicy;
-use crate::policy::{Policy, PolicyKind};
+use crate::policy::{OracleConfig, Policy, PolicyKind};
 use crate::profile::RobotProfile;
 
 /// Progress after each recorded job.
@@ -132,7 +132,11 @@ impl Plan<'_> {
             (None, Some(servers), PolicyKind::Remote) => {
                 Some(Box::new(RemotePolicy::new(servers)) as Box<dyn Policy>)
             }
-            (None, _, kind) => kind.build(planner, job.seed),
+            (None, _, kind) => kind.build(
+                planner,
+                job.seed,
+                OracleConfig::for_exec(self.campaign.settings.exec),
+            ),
         };
         let Some(mut policy) = built else {
             return failed(EpisodeFailure::new(

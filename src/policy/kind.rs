@@ -40,17 +40,19 @@ impl PolicyKind {
         }
     }
 
-    /// A fresh policy of this kind: the oracle on `planner`; the random policy on `seed`, taking the episode's own
+    /// A fresh policy of this kind: the oracle on `planner` with `oracle` (see [`OracleConfig::for_exec`]); the random policy on `seed`, taking the episode's own
     /// stream of it at reset, so an episode's actions do not depend on which episodes ran before it (resumed, in
     /// parallel, or in another sweep cell). `None` for [`PolicyKind::Remote`], which needs a server
     /// ([`super::remote::RemotePolicy::new`]), and [`PolicyKind::Latentpilot`], which needs a model (a
     /// [`super::PolicyFactory`]).
-    pub fn build(self, planner: &GridPlanner, seed: u64) -> Option<Box<dyn Policy>> {
+    pub fn build(
+        self,
+        planner: &GridPlanner,
+        seed: u64,
+        oracle: OracleConfig,
+    ) -> Option<Box<dyn Policy>> {
         match self {
-            PolicyKind::Oracle => Some(Box::new(OraclePolicy::new(
-                planner.clone(),
-                OracleConfig::default(),
-            ))),
+            PolicyKind::Oracle => Some(Box::new(OraclePolicy::new(planner.clone(), oracle))),
             PolicyKind::Random => Some(Box::new(RandomPolicy::new(seed, RANDOM_STOP_PROBABILITY))),
             PolicyKind::Forward => Some(Box::new(ForwardPolicy)),
             PolicyKind::Remote | PolicyKind::Latentpilot => None,
