@@ -269,13 +269,16 @@ fn same_run_twice_gives_a_bit_identical_trajectory() -> TestResult {
 }
 
 /// Walks every command of the `[command_limits]` grid of `dcm.toml` (each component at its bound, 0 or its other
-/// bound: 27 commands) for 20 s through the walker, as `gaitgap walk` does: none may fall or get stuck. The
-/// tracking (mean speed in the heading frame against the command) is printed; the README's table has it.
+/// bound: 27 commands) for 20 s through the walker, as `gaitgap walk` does: none may fall or get stuck, and each
+/// must track its command (mean planar speed in the heading frame and mean yaw rate) within 20 %. The tracking is
+/// printed; the README's table has it.
 #[test]
-fn every_command_of_the_limits_grid_walks_20_s_without_a_fall() -> TestResult {
+fn every_command_of_the_limits_grid_walks_20_s_without_a_fall_tracking_within_20_percent(
+) -> TestResult {
     let limits = load_config()?.command_limits;
     let paths = ProjectPaths::discover();
     let mut failures = Vec::new();
+    let mut untracked = Vec::new();
     for command in limits.grid() {
         let report = Scenario::new("h1").walk(&paths, &WalkPlan::new(command, 20.0))?;
         let speed = command.vx.hypot(command.vy);
@@ -303,10 +306,27 @@ fn every_command_of_the_limits_grid_walks_20_s_without_a_fall() -> TestResult {
         if report.outcome.termination.is_some() {
             failures.push((command, report.outcome.termination_text));
         }
+        // Issue 18's tracking target: the planar speed within 20 % of a moving command, the yaw rate within
+        // 20 % of a turning one.
+        if speed > 0.0 && error > TRACKING_TOLERANCE * speed {
+            untracked.push((command, 100.0 * error / speed));
+        }
+        let yaw_error = (report.mean_yaw_rate_rad_s - command.wz).abs();
+        if command.wz != 0.0 && yaw_error > TRACKING_TOLERANCE * command.wz.abs() {
+            untracked.push((command, 100.0 * yaw_error / command.wz.abs()));
+        }
     }
     assert!(failures.is_empty(), "{failures:?}");
+    assert!(
+        untracked.is_empty(),
+        "commands tracked worse than {:.0} % (command, error %): {untracked:?}",
+        100.0 * TRACKING_TOLERANCE
+    );
     Ok(())
 }
+
+/// Largest tracking error of a grid command, as a fraction of the commanded speed or yaw rate.
+const TRACKING_TOLERANCE: f64 = 0.2;
 
 /// The H1 profile's fall rule (`robots/h1/robot.toml`).
 fn h1_fall_rule() -> gaitgap::safety::FallConfig {

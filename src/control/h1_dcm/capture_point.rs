@@ -54,6 +54,20 @@ impl Lipm {
     }
 }
 
+/// The COM velocity that makes the pelvis move with the commanded twist: linear velocity `base_vel` of the
+/// pelvis origin and yaw rate `yaw_rate` [rad/s], with the COM at `com_from_base` from the pelvis origin, all in the
+/// heading frame [m/s, m]. The rule regulates the COM, which rides ~3 cm ahead of the pelvis origin; steered
+/// with the command itself, a turning robot walked ±ω·3 cm/s sideways (lateral walking with a same-sign yaw rate
+/// 31 % slow, the opposite sign 7–10 % fast, turning in place drifted 0.013 m/s sideways).
+pub fn com_velocity_for_base_twist(
+    base_vel: Vector2<f64>,
+    yaw_rate: f64,
+    com_from_base: Vector2<f64>,
+) -> Vector2<f64> {
+    // Rigid-body kinematics: v_com = v_base + ω ẑ × r.
+    base_vel + Vector2::new(-yaw_rate * com_from_base.y, yaw_rate * com_from_base.x)
+}
+
 /// Gains of the foothold rule.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FootholdRule {
@@ -73,6 +87,8 @@ pub struct FootholdRule {
     pub integral_gain: f64,
     /// Step vector fed forward for a commanded velocity v, as a fraction of v·T [1].
     pub step_length_scale: f64,
+    /// … for a backward command [1].
+    pub backward_step_length_scale: f64,
     /// … and across the heading [1].
     pub lateral_step_length_scale: f64,
 }
@@ -104,6 +120,15 @@ impl FootholdRule {
         ankle + Rotation2::new(heading) * Vector2::new(self.cop_offset_m, 0.0)
     }
 
+    /// Step-length fraction for a sagittal command `vx` [m/s]: forward and backward walk at different speeds.
+    fn sagittal_scale(&self, vx: f64) -> f64 {
+        if vx < 0.0 {
+            self.backward_step_length_scale
+        } else {
+            self.step_length_scale
+        }
+    }
+
     /// Target xy of the swing ankle at touchdown [m, world].
     pub fn foothold(&self, input: &FootholdInput) -> Vector2<f64> {
         let world_from_heading = Rotation2::new(input.heading);
@@ -111,7 +136,7 @@ impl FootholdRule {
         let dcm_at_touchdown = self.lipm.predict_dcm(input.dcm, cop, input.time_left);
         let offset = self.lipm.periodic_offset(
             Vector2::new(
-                input.vel_cmd.x * (self.step_time_s * self.step_length_scale),
+                input.vel_cmd.x * (self.step_time_s * self.sagittal_scale(input.vel_cmd.x)),
                 input.vel_cmd.y * (self.step_time_s * self.lateral_step_length_scale),
             ),
             self.step_time_s,
@@ -173,6 +198,7 @@ mod tests {
             lateral_raibert_gain_s: 0.0,
             integral_gain: 0.0,
             step_length_scale: 1.0,
+            backward_step_length_scale: 1.0,
             lateral_step_length_scale: 1.0,
         };
         let vel = Vector2::new(0.3, 0.0);
@@ -214,6 +240,7 @@ mod tests {
             lateral_raibert_gain_s: 0.2,
             integral_gain: 0.3,
             step_length_scale: 1.0,
+            backward_step_length_scale: 1.0,
             lateral_step_length_scale: 1.0,
         };
         let base = FootholdInput {
@@ -245,6 +272,69 @@ mod tests {
             rule.foothold(&sideways) - rule.foothold(&base),
             Vector2::new(-0.1, 0.0),
             epsilon = 1e-12
+        );
+    }
+
+    /// A body turning at ω about a point: each point moves at ω × (its offset from that point).
+    #[test]
+    fn com_velocity_is_the_rigid_body_velocity_of_the_com_point() {
+        // Turning in place (pelvis still), the COM 3 cm ahead moves left at 0.4 · 0.03 for a left turn.
+        assert_relative_eq!(
+            com_velocity_for_base_twist(Vector2::zeros(), 0.4, Vector2::new(0.03, 0.0)),
+            Vector2::new(0.0, 0.012),
+            epsilon = 1e-15
+        );
+        // A COM to the left of the pelvis moves backwards on a left turn; the pelvis's own velocity adds.
+        assert_relative_eq!(
+            com_velocity_for_base_twist(Vector2::new(0.1, -0.1), 0.5, Vector2::new(0.0, 0.02)),
+            Vector2::new(0.09, -0.1),
+            epsilon = 1e-15
+        );
+        // No yaw rate: the COM moves with the pelvis.
+        let still =
+            com_velocity_for_base_twist(Vector2::new(0.3, 0.1), 0.0, Vector2::new(0.05, 0.04));
+        assert_relative_eq!(still, Vector2::new(0.3, 0.1), epsilon = 1e-15);
+    }
+
+    /// Backward commands take their own step fraction; forward and lateral ones keep theirs.
+    #[test]
+    fn backward_commands_use_the_backward_step_fraction() {
+        let rule = |forward: f64, backward: f64| FootholdRule {
+            lipm: Lipm::new(0.93, 9.81),
+            step_time_s: 0.4,
+            step_width_m: 0.22,
+            cop_offset_m: 0.03,
+            raibert_gain_s: 0.0,
+            lateral_raibert_gain_s: 0.0,
+            integral_gain: 0.0,
+            step_length_scale: forward,
+            backward_step_length_scale: backward,
+            lateral_step_length_scale: 1.0,
+        };
+        let input = |vx: f64| FootholdInput {
+            stance_ankle: Vector2::new(0.0, -0.11),
+            heading: 0.0,
+            dcm: Vector2::new(0.0, -0.05),
+            time_left: 0.2,
+            vel_cmd: Vector2::new(vx, 0.05),
+            com_vel: Vector2::new(vx, 0.05),
+            drift: Vector2::zeros(),
+            swing_sign: 1.0,
+        };
+        let growth = (Lipm::new(0.93, 9.81).omega() * 0.4).exp();
+        // The step vector's share of the foothold is −v·T·scale/(e^{ωT} − 1) (through the periodic offset).
+        let backward = input(-0.2);
+        let moved = rule(0.7, 0.85).foothold(&backward) - rule(0.7, 0.7).foothold(&backward);
+        assert_relative_eq!(
+            moved,
+            Vector2::new(0.2 * 0.4 * 0.15 / (growth - 1.0), 0.0),
+            epsilon = 1e-12
+        );
+        let forward = input(0.2);
+        assert_relative_eq!(
+            rule(0.7, 0.85).foothold(&forward),
+            rule(0.7, 0.7).foothold(&forward),
+            epsilon = 1e-15
         );
     }
 }

@@ -54,9 +54,14 @@ pub struct H1DcmConfig {
     /// this model the stepper walks ~30 % faster than the LIPM predicts (0.25 m/s for 10 s: 3.30 m at 1.0, 2.72 m
     /// at 0.7); a larger Raibert gain or a sagittal integral trim destabilised discrete actions instead.
     pub step_length_scale: f64,
-    /// The same fraction across the heading, for a commanded lateral velocity [1] (default: 1.0). The stepper's
-    /// sagittal speed-up does not happen laterally: with 0.7 a lateral command of 0.1–0.3 m/s walked ~30 % slow
-    /// (robots/h1/NOTES-dcm.md, "Omnidirectional walking").
+    /// The same fraction for a backward command [1] (default: 0.85). Backward walking does not share the forward
+    /// speed-up: at 0.7, −0.1 to −0.3 m/s walked 17–18 % slow; at 0.85 −0.2 m/s walks 9 % slow
+    /// (robots/h1/NOTES-dcm.md, "Tracking the whole grid").
+    pub backward_step_length_scale: f64,
+    /// The same fraction across the heading, for a commanded lateral velocity [1] (default: 1.25). The stepper's
+    /// sagittal speed-up does not happen laterally: 0.1 m/s walked 0.069 m/s at 0.7, 0.081 at 1.0, 0.092 at 1.25
+    /// (robots/h1/NOTES-dcm.md, "Tracking the whole grid"; at 1.15 a 0.2 m/s leftward command, outside the
+    /// envelope, fell in the first steps).
     pub lateral_step_length_scale: f64,
     /// The command envelope measured to walk without a fall (`[command_limits]`; defaults in [`CommandLimits`]).
     pub command_limits: CommandLimits,
@@ -126,7 +131,8 @@ impl Default for H1DcmConfig {
             lateral_raibert_gain_s: 0.15,
             integral_gain: 0.0,
             step_length_scale: 0.7,
-            lateral_step_length_scale: 1.0,
+            backward_step_length_scale: 0.85,
+            lateral_step_length_scale: 1.25,
             command_limits: CommandLimits::default(),
             max_drift_m: 0.3,
             max_step_reach_m: 0.6,
@@ -178,6 +184,10 @@ impl H1DcmConfig {
                 ("leg_kp", self.leg_kp),
                 ("hip_roll_kp", self.hip_roll_kp),
                 ("step_length_scale", self.step_length_scale),
+                (
+                    "backward_step_length_scale",
+                    self.backward_step_length_scale,
+                ),
                 ("lateral_step_length_scale", self.lateral_step_length_scale),
                 ("leg.thigh_length_m", self.leg.thigh_length_m),
                 ("leg.shank_length_m", self.leg.shank_length_m),

@@ -31,6 +31,7 @@ pub mod swing;
 
 use nalgebra::{Rotation2, Rotation3, Vector2, Vector3};
 
+use capture_point::com_velocity_for_base_twist;
 pub use capture_point::{FootholdInput, FootholdRule, Lipm};
 pub use command_limits::CommandLimits;
 pub use config::{H1DcmConfig, UpperBodyJoint};
@@ -177,6 +178,7 @@ impl H1Dcm {
             lateral_raibert_gain_s: config.lateral_raibert_gain_s,
             integral_gain: config.integral_gain,
             step_length_scale: config.step_length_scale,
+            backward_step_length_scale: config.backward_step_length_scale,
             lateral_step_length_scale: config.lateral_step_length_scale,
         };
         let ramp = CommandRamp::new(config.accel_limit_m_s2, config.yaw_accel_limit_rad_s2);
@@ -325,7 +327,12 @@ impl H1Dcm {
         let swing_side = self.stance.other();
         let heading_from_world = Rotation2::new(-self.heading);
         let com_vel = state.com_vel_in_world.xy();
-        let vel_cmd = Vector2::new(command.vx, command.vy);
+        let com_from_base = heading_from_world * (state.com_in_world.xy() - state.base_pos().xy());
+        let vel_cmd = com_velocity_for_base_twist(
+            Vector2::new(command.vx, command.vy),
+            command.wz,
+            com_from_base,
+        );
         let com_vel_in_heading = heading_from_world * com_vel;
         let limit = self.config.max_drift_m;
         self.drift += (com_vel_in_heading - vel_cmd) * dt;
