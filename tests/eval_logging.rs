@@ -29,8 +29,19 @@ fn logged_eval(
     out: &Path,
     max_actions: usize,
 ) -> Vec<FinishedEpisode> {
+    logged_eval_of(robot, mode, out, max_actions, 1)
+}
+
+/// [`logged_eval`] on the first `episodes` built-in episodes.
+fn logged_eval_of(
+    robot: &str,
+    mode: ExecutionMode,
+    out: &Path,
+    max_actions: usize,
+    episodes: usize,
+) -> Vec<FinishedEpisode> {
     let config = EvalConfig {
-        limit: Some(1),
+        limit: Some(episodes),
         max_actions,
         record: Some(RecordConfig {
             camera: Some(CameraConfig::preset(CameraPreset::R2rCe)),
@@ -124,14 +135,20 @@ fn an_h1_episode_log_has_every_channel_with_counts_that_follow_from_the_episode(
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// VLN-PE's open-loop timing topples the H1 in 19 of the 20 built-in episodes: the log must show the fall
-/// where the detector fired, as an error-level event, before the episode's end.
+/// VLN-PE's open-loop timing topples the Go2 in 17 of the 20 built-in episodes: the log of the
+/// first of the first three that falls must show the fall where the detector fired, as an error-level event,
+/// before the episode's end. Which episodes fall moves with every gait change (the H1's first stopped falling
+/// when its stepper learned to track lateral commands), so the test takes the first fall rather than a fixed one.
 #[test]
 fn a_fall_is_an_error_event_in_the_log_at_the_detectors_time() {
     let out = scratch("fall");
-    let rows = logged_eval("h1", ExecutionMode::Vlnpe, &out, 500);
-    let row = &rows[0];
-    assert_eq!(row.termination().as_str(), "fall", "{row:?}");
+    let rows = logged_eval_of("go2", ExecutionMode::Vlnpe, &out, 500, 3);
+    let row = rows
+        .iter()
+        .find(|row| row.termination().as_str() == "fall")
+        .unwrap_or_else(|| {
+            panic!("none of the first three Go2 episodes fell in VLN-PE execution: {rows:?}")
+        });
     let file = out
         .join("mcap")
         .join(format!("episode_{}.mcap", row.episode_id));
