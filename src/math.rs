@@ -2,6 +2,8 @@
 
 use std::f64::consts::{PI, TAU};
 
+use nalgebra::Point2;
+
 /// `angle` wrapped to (−π, π] [rad].
 pub fn wrap_angle(angle: f64) -> f64 {
     let wrapped = (angle + PI).rem_euclid(TAU) - PI;
@@ -38,6 +40,27 @@ pub fn percentile(values: &[f64], q: f64) -> Option<f64> {
     Some(sorted[rank.clamp(1, n) - 1])
 }
 
+/// The point of the segment `a`–`b` closest to `point`, and its parameter along the segment (0 at `a`, 1 at `b`).
+pub fn closest_on_segment(
+    point: Point2<f64>,
+    a: Point2<f64>,
+    b: Point2<f64>,
+) -> (f64, Point2<f64>) {
+    let along = b - a;
+    let length_sq = along.norm_squared();
+    let t = if length_sq > 0.0 {
+        ((point - a).dot(&along) / length_sq).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (t, a + along * t)
+}
+
+/// Distance from `point` to the segment `a`–`b` [m].
+pub fn distance_to_segment(point: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    (point - closest_on_segment(point, a, b).1).norm()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,5 +94,20 @@ mod tests {
         // From 179° to −179° is +2°, not −358°.
         let step = wrap_angle(f64::to_radians(-179.0) - f64::to_radians(179.0));
         assert!((step.to_degrees() - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_closest_point_of_a_segment_is_clamped_to_its_ends() {
+        let (a, b) = (Point2::new(0.0, 0.0), Point2::new(2.0, 0.0));
+        assert_eq!(
+            closest_on_segment(Point2::new(0.5, 1.0), a, b),
+            (0.25, Point2::new(0.5, 0.0))
+        );
+        assert_eq!(closest_on_segment(Point2::new(-1.0, 1.0), a, b), (0.0, a));
+        assert_eq!(closest_on_segment(Point2::new(3.0, -1.0), a, b), (1.0, b));
+        assert_eq!(closest_on_segment(Point2::new(1.0, 1.0), a, a), (0.0, a));
+        assert!(
+            (distance_to_segment(Point2::new(3.0, 4.0), a, b) - 4.0f64.hypot(1.0)).abs() < 1e-12
+        );
     }
 }

@@ -9,6 +9,7 @@ use nalgebra::Point2;
 
 use super::record::DecisionRecord;
 use crate::control::DiscreteAction;
+use crate::math::distance_to_segment;
 use crate::nav::GridPlanner;
 use crate::policy::latentpilot::{action_index, LatentPilotModel, LatentPilotPolicy};
 use crate::policy::{
@@ -119,16 +120,7 @@ pub fn distance_to_path(p: Point2<f64>, path: &[Point2<f64>]) -> f64 {
         [only] => (p - only).norm(),
         _ => path
             .windows(2)
-            .map(|w| {
-                let (a, b) = (w[0], w[1]);
-                let ab = b - a;
-                let t = if ab.norm_squared() > 0.0 {
-                    ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                (p - (a + ab * t)).norm()
-            })
+            .map(|w| distance_to_segment(p, w[0], w[1]))
             .fold(f64::INFINITY, f64::min),
     }
 }

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{EpisodeContext, Observation, Policy, PolicyError};
 use crate::control::{DiscreteAction, ExecutionMode};
-use crate::math::wrap_angle;
+use crate::math::{closest_on_segment, distance_to_segment, wrap_angle};
 use crate::nav::GridPlanner;
 
 /// How far the oracle looks for a free cell when the measured position is inside the inflated margin [m].
@@ -214,23 +214,6 @@ impl OraclePolicy {
             message,
         }
     }
-}
-
-/// The point of the segment `a`–`b` closest to `point`, and its parameter along the segment (0 at `a`, 1 at `b`).
-fn closest_on_segment(point: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> (f64, Point2<f64>) {
-    let along = b - a;
-    let length_sq = along.norm_squared();
-    let t = if length_sq > 0.0 {
-        ((point - a).dot(&along) / length_sq).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (t, a + along * t)
-}
-
-/// Distance from `point` to the segment `a`–`b` [m].
-fn distance_to_segment(point: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
-    (point - closest_on_segment(point, a, b).1).norm()
 }
 
 /// The point `arc_m` along the polyline `waypoints` (its end beyond it); `None` for an empty polyline.
