@@ -22,6 +22,7 @@ pub mod flash;
 pub mod occupancy;
 pub mod planner;
 pub mod scene_geometry;
+mod search_scratch;
 
 use std::path::Path;
 

@@ -5,12 +5,12 @@
 //! is a [`PlanError`]; "no path" is `Ok(None)`.
 
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 use nalgebra::{Point2, Point3};
 
 use super::error::PlanError;
 use super::occupancy::{CellState, OccupancyGrid};
+use super::search_scratch::ScratchPool;
 use crate::metrics::GeodesicDistance;
 
 /// A path in the plane [m].
@@ -41,6 +41,10 @@ pub struct GridPlanner {
     /// Per cell: connected-component label of free cells (4-connected, which is the A* connectivity: a diagonal
     /// step needs both orthogonal neighbours free), [`NO_COMPONENT`] for blocked cells.
     components: Vec<u32>,
+    /// Per cell: free (traversable), the grid's cells as A* reads them.
+    free: Vec<bool>,
+    /// A* working memory, reused across searches (see [`super::search_scratch`]).
+    scratch: ScratchPool,
     /// Radius within which [`GeodesicDistance::distance`] and [`PlanError`]'s `nearest_free` look for a free cell
     /// [m] (default: 0.5; a robot pressed against a wall has its centre ≈ its radius from it, inside the inflation).
     pub snap_radius_m: f64,
@@ -48,7 +52,7 @@ pub struct GridPlanner {
 
 /// Open-list entry, ordered so that `BinaryHeap` pops the lowest f, then the lowest h (deepest first).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Open {
+pub(crate) struct Open {
     f: f64,
     h: f64,
     index: u32,
@@ -112,6 +116,8 @@ impl GridPlanner {
     pub fn new(grid: OccupancyGrid) -> GridPlanner {
         GridPlanner {
             components: label_components(&grid),
+            free: grid.cells.iter().map(|c| *c == CellState::Free).collect(),
+            scratch: ScratchPool::default(),
             grid,
             snap_radius_m: 0.5,
         }
@@ -312,20 +318,9 @@ impl GridPlanner {
             let dy = y.abs_diff(goal.1) as f64;
             res * (dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy))
         };
-        let free: Vec<bool> = grid.cells.iter().map(|c| *c == CellState::Free).collect();
-        let mut g = vec![f64::INFINITY; w * h];
-        let mut parent = vec![NO_PARENT; w * h];
-        let mut closed = vec![false; w * h];
-        let mut open = BinaryHeap::with_capacity(1024);
+        let free = &self.free;
         let start_index = index(start.0, start.1);
         let goal_index = index(goal.0, goal.1);
-        g[start_index as usize] = 0.0;
-        let h0 = heuristic(start.0, start.1);
-        open.push(Open {
-            f: h0,
-            h: h0,
-            index: start_index,
-        });
         let wi = w as isize;
         // (dx, dy, flat offset); the first four are orthogonal.
         let steps: [(isize, isize, isize); 8] = [
@@ -338,55 +333,65 @@ impl GridPlanner {
             (-1, 1, wi - 1),
             (-1, -1, -wi - 1),
         ];
-        while let Some(Open { index: current, .. }) = open.pop() {
-            let cur = current as usize;
-            if closed[cur] {
-                continue;
-            }
-            closed[cur] = true;
-            if current == goal_index {
-                let mut cells = vec![];
-                let mut at = current;
-                while at != NO_PARENT {
-                    cells.push((at as usize % w, at as usize / w));
-                    at = parent[at as usize];
-                }
-                cells.reverse();
-                return Some(cells);
-            }
-            let (cx, cy) = ((cur % w) as isize, (cur / w) as isize);
-            let g_current = g[cur];
-            for (k, &(dx, dy, offset)) in steps.iter().enumerate() {
-                let (nx, ny) = (cx + dx, cy + dy);
-                if nx < 0 || ny < 0 || nx >= wi || ny >= h as isize {
+        self.scratch.with(|search| {
+            search.begin(w * h);
+            search.reach(start_index as usize, 0.0, NO_PARENT);
+            let h0 = heuristic(start.0, start.1);
+            search.open.push(Open {
+                f: h0,
+                h: h0,
+                index: start_index,
+            });
+            while let Some(Open { index: current, .. }) = search.open.pop() {
+                let cur = current as usize;
+                if search.is_closed(cur) {
                     continue;
                 }
-                let next = (cur as isize + offset) as usize;
-                if !free[next] || closed[next] {
-                    continue;
+                search.close(cur);
+                if current == goal_index {
+                    let mut cells = vec![(cur % w, cur / w)];
+                    let mut at = cur;
+                    while let Some(previous) = search.parent_of(at, start_index as usize) {
+                        at = previous as usize;
+                        cells.push((at % w, at / w));
+                    }
+                    cells.reverse();
+                    search.open.clear();
+                    return Some(cells);
                 }
-                let is_diagonal = k >= 4;
-                // No corner cutting: both orthogonal neighbours of a diagonal step must be free.
-                if is_diagonal
-                    && !(free[(cur as isize + dx) as usize]
-                        && free[(cur as isize + dy * wi) as usize])
-                {
-                    continue;
-                }
-                let g_next = g_current + if is_diagonal { diagonal } else { res };
-                if g_next < g[next] {
-                    g[next] = g_next;
-                    parent[next] = current;
-                    let h_next = heuristic(nx as usize, ny as usize);
-                    open.push(Open {
-                        f: g_next + h_next,
-                        h: h_next,
-                        index: next as u32,
-                    });
+                let (cx, cy) = ((cur % w) as isize, (cur / w) as isize);
+                let g_current = search.cost(cur);
+                for (k, &(dx, dy, offset)) in steps.iter().enumerate() {
+                    let (nx, ny) = (cx + dx, cy + dy);
+                    if nx < 0 || ny < 0 || nx >= wi || ny >= h as isize {
+                        continue;
+                    }
+                    let next = (cur as isize + offset) as usize;
+                    if !free[next] || search.is_closed(next) {
+                        continue;
+                    }
+                    let is_diagonal = k >= 4;
+                    // No corner cutting: both orthogonal neighbours of a diagonal step must be free.
+                    if is_diagonal
+                        && !(free[(cur as isize + dx) as usize]
+                            && free[(cur as isize + dy * wi) as usize])
+                    {
+                        continue;
+                    }
+                    let g_next = g_current + if is_diagonal { diagonal } else { res };
+                    if g_next < search.cost(next) {
+                        search.reach(next, g_next, current);
+                        let h_next = heuristic(nx as usize, ny as usize);
+                        search.open.push(Open {
+                            f: g_next + h_next,
+                            h: h_next,
+                            index: next as u32,
+                        });
+                    }
                 }
             }
-        }
-        None
+            None
+        })
     }
 }
 
@@ -430,6 +435,35 @@ mod tests {
             height: h,
             cells,
         })
+    }
+
+    /// A planner's searches reuse one scratch; each must find what a planner that never searched before finds,
+    /// including after searches that ended without a path or at another goal.
+    #[test]
+    fn a_reused_search_finds_the_paths_of_a_fresh_planner() {
+        let planner = walled();
+        let mut queries = vec![];
+        for i in 0..40 {
+            let a = Point2::new(0.05 + 0.047 * i as f64, 0.05 + 0.023 * (i % 9) as f64);
+            let b = Point2::new(1.95 - 0.031 * i as f64, 0.95 - 0.021 * (i % 7) as f64);
+            queries.push((a, b));
+        }
+        // Unreachable and blocked endpoints in between leave a search stopped half way.
+        queries.insert(5, (Point2::new(0.05, 0.05), Point2::new(1.05, 0.05)));
+        queries.insert(20, (Point2::new(2.5, 0.05), Point2::new(0.05, 0.05)));
+        for (a, b) in queries {
+            let fresh = walled();
+            assert_eq!(
+                planner.shortest_path(a, b),
+                fresh.shortest_path(a, b),
+                "{a} -> {b}"
+            );
+            assert_eq!(
+                planner.smooth_path(a, b),
+                fresh.smooth_path(a, b),
+                "{a} -> {b}"
+            );
+        }
     }
 
     #[test]
