@@ -103,6 +103,10 @@ pub struct BridgeArgs {
     /// Robot to stand.
     #[arg(long, default_value = "h1")]
     robot: String,
+    /// Scene to stand in: a name under scenes/ or a path to an MJCF world. A house costs more per physics step than
+    /// the flat floor: its static geoms go through collision detection every step.
+    #[arg(long, default_value = "flat")]
+    scene: String,
     /// Control ticks (= physics steps) per measurement.
     #[arg(long, default_value_t = 20_000)]
     ticks: u64,
@@ -134,6 +138,7 @@ struct Row {
 #[derive(Serialize)]
 struct Report {
     robot: String,
+    scene: String,
     ticks_per_measurement: u64,
     rounds: usize,
     cpus: usize,
@@ -183,7 +188,7 @@ fn in_process(
     args: &BridgeArgs,
     law: &str,
 ) -> anyhow::Result<f64> {
-    let scene = paths.scene("flat");
+    let scene = paths.scene(&args.scene);
     let output = Command::new(&paths.python)
         .args(["-m", "gaitgap_sim.baseline"])
         .arg(&scene)
@@ -220,6 +225,7 @@ fn through_bridge(
         )
     })?;
     let mut options = SessionOptions::new(&args.robot);
+    options.scene = args.scene.clone();
     options.wait = placement.wait;
     options.sim_cpu = Some(placement.sim_cpu);
     let result = (|| {
@@ -276,7 +282,9 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
     });
 
     // One short session to read the stand law the in-process loop must reproduce.
-    let session = Session::start(&paths, &SessionOptions::new(&args.robot))?;
+    let mut stand_options = SessionOptions::new(&args.robot);
+    stand_options.scene = args.scene.clone();
+    let session = Session::start(&paths, &stand_options)?;
     StandController::new(&session.robot)?;
     let law = stand_law_json(&session)?;
 
@@ -307,6 +315,7 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
         .collect();
     let report = Report {
         robot: args.robot.clone(),
+        scene: args.scene.clone(),
         ticks_per_measurement: args.ticks,
         rounds: args.rounds,
         cpus,
@@ -319,8 +328,8 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "{} standing, {} ticks × {} rounds, {} CPUs (median ticks/s; ratio = median of per-round ratios)",
-        report.robot, report.ticks_per_measurement, report.rounds, report.cpus
+        "{} standing in {}, {} ticks × {} rounds, {} CPUs (median ticks/s; ratio = median of per-round ratios)",
+        report.robot, report.scene, report.ticks_per_measurement, report.rounds, report.cpus
     );
     println!("| configuration | ticks/s | × in-process Python |");
     println!("|---|---|---|");
