@@ -351,8 +351,8 @@ impl GridPlanner {
                 if current == goal_index {
                     let mut cells = vec![(cur % w, cur / w)];
                     let mut at = cur;
-                    while let Some(previous) = search.parent_of(at, start_index as usize) {
-                        at = previous as usize;
+                    while at != start_index as usize {
+                        at = search.parent_of(at) as usize;
                         cells.push((at % w, at / w));
                     }
                     cells.reverse();

@@ -64,9 +64,9 @@ impl SearchScratch {
         self.reached[cell] = self.generation;
     }
 
-    /// The previous cell of `cell` on its best path, `None` for the start (or an unreached cell).
-    pub(crate) fn parent_of(&self, cell: usize, start: usize) -> Option<u32> {
-        (cell != start && self.reached[cell] == self.generation).then(|| self.parent[cell])
+    /// The previous cell of `cell` (reached in this search) on its best path.
+    pub(crate) fn parent_of(&self, cell: usize) -> u32 {
+        self.parent[cell]
     }
 
     /// Whether `cell` has been expanded in this search.
@@ -139,11 +139,10 @@ mod tests {
         scratch.close(2);
         assert_eq!(scratch.cost(2), 1.5);
         assert!(scratch.is_closed(2));
-        assert_eq!(scratch.parent_of(2, 0), Some(1));
+        assert_eq!(scratch.parent_of(2), 1);
         scratch.begin(4);
         assert_eq!(scratch.cost(2), f64::INFINITY);
         assert!(!scratch.is_closed(2));
-        assert_eq!(scratch.parent_of(2, 0), None);
     }
 
     #[test]

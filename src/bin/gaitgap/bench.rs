@@ -282,9 +282,7 @@ pub fn run(which: &BenchCommand) -> anyhow::Result<()> {
     });
 
     // One short session to read the stand law the in-process loop must reproduce.
-    let mut stand_options = SessionOptions::new(&args.robot);
-    stand_options.scene = args.scene.clone();
-    let session = Session::start(&paths, &stand_options)?;
+    let session = Session::start(&paths, &SessionOptions::new(&args.robot))?;
     StandController::new(&session.robot)?;
     let law = stand_law_json(&session)?;
 
