@@ -62,7 +62,9 @@ fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
 
 fn write_recipe_with(dir: &Path, epochs: usize, eval: bool, extra: &str) -> PathBuf {
     let mut recipe = format!(
+        // Mirroring on: its coin flips are part of what a resumed run must repeat.
         "seed = 5\ntrain = [\"{}\"]\nout = \"run\"\nepochs = {epochs}\nwindows_per_batch = 4\nwindow = 8\n\
+         mirror = true\n\
          [model]\nd_model = 32\nlayers = 1\nheads = 4\nconv_channels = [8, 16, 16]\nmax_instruction_tokens = 24\n",
         dataset().display()
     );

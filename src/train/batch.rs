@@ -1,12 +1,18 @@
 //! Batches of training decisions: windows of consecutive decisions of one episode, whose frames are encoded once
 //! and give each decision its own frame, its privileged Pilot input (the next frame) and its Pilot target (the
 //! frame after that).
+//!
+//! A window can be **mirrored** (training augmentation): its frames are flipped left to right, TURN_LEFT and
+//! TURN_RIGHT swap in its labels and previous actions, and the words "left" and "right" swap in its instruction.
+//! That is the same decision in the mirror image of the house, which is a house too; the ego cameras sit on the
+//! body's mid-plane, so the flipped frame is the frame the mirrored robot would see.
 
 use candle_core::{Device, Tensor};
 
 use super::config::LabelSource;
+use crate::control::DiscreteAction;
 use crate::dataset::Dataset;
-use crate::policy::latentpilot::model::NO_PREVIOUS_ACTION;
+use crate::policy::latentpilot::model::{action_index, NO_PREVIOUS_ACTION};
 use crate::policy::latentpilot::{LatentPilotNet, LatentPilotResult, Tokenizer};
 use crate::rng::Rng;
 
@@ -19,6 +25,8 @@ pub struct TrainingSet {
     pub tokens: Vec<Vec<u32>>,
     /// Training label per row (VLN-CE action code).
     pub labels: Vec<u8>,
+    /// Token ids that swap in a mirrored window ("left" and "right", where the vocabulary has both).
+    mirror_words: Option<(u32, u32)>,
 }
 
 /// One window: `len` decisions of episode `episode` from decision `start`.
@@ -30,6 +38,8 @@ pub struct Window {
     pub start: usize,
     /// Decisions.
     pub len: usize,
+    /// Mirrored left to right (see the module note).
+    pub mirrored: bool,
 }
 
 /// The tensors of one batch.
@@ -74,10 +84,12 @@ impl TrainingSet {
             .iter()
             .map(|e| tokenizer.encode(&e.instruction))
             .collect();
+        let mirror_words = tokenizer.id("left").zip(tokenizer.id("right"));
         TrainingSet {
             data,
             tokens,
             labels,
+            mirror_words,
         }
     }
 
@@ -100,6 +112,7 @@ impl TrainingSet {
                         episode,
                         start,
                         len: window.min(entry.decisions - start),
+                        mirrored: false,
                     })
             })
             .collect();
@@ -125,6 +138,7 @@ impl TrainingSet {
         let mut weights = Vec::new();
         let mut previous = Vec::new();
         let mut tokens: Vec<u32> = Vec::new();
+        let mut mirrored_frames: Vec<bool> = Vec::new();
         // The placeholder's index is M, known only at the end: marked here, filled below.
         const PLACEHOLDER: u32 = u32::MAX;
         for w in windows {
@@ -147,15 +161,28 @@ impl TrainingSet {
                 target.push(if has_target { base + local + 2 } else { 0 });
                 mask.push(if has_target { 1f32 } else { 0.0 });
                 let label = self.labels[row];
-                labels.push(u32::from(label));
+                labels.push(mirror_action(u32::from(label), w.mirrored));
                 weights.push(if label == 0 { stop_weight } else { 1.0 });
                 previous.push(if self.data.step[row] == 0 || row == 0 {
                     NO_PREVIOUS_ACTION
                 } else {
-                    u32::from(self.data.executed[row - 1])
+                    mirror_action(u32::from(self.data.executed[row - 1]), w.mirrored)
                 });
-                tokens.extend_from_slice(&self.tokens[w.episode]);
+                let words = &self.tokens[w.episode];
+                match (w.mirrored, self.mirror_words) {
+                    (true, Some((left, right))) => tokens.extend(words.iter().map(|&t| {
+                        if t == left {
+                            right
+                        } else if t == right {
+                            left
+                        } else {
+                            t
+                        }
+                    })),
+                    _ => tokens.extend_from_slice(words),
+                }
             }
+            mirrored_frames.extend(std::iter::repeat_n(w.mirrored, frames_end - w.start));
         }
         let m = frame_rows.len() as u32;
         for s in &mut slot {
@@ -163,10 +190,18 @@ impl TrainingSet {
                 *s = m;
             }
         }
-        let side = (self.data.image_size as usize).pow(2) * 3;
+        let width = self.data.image_size as usize;
+        let side = width * width * 3;
         let mut rgb = Vec::with_capacity(frame_rows.len() * side);
-        for &row in &frame_rows {
-            rgb.extend_from_slice(self.data.frame(row));
+        for (&row, &mirrored) in frame_rows.iter().zip(&mirrored_frames) {
+            let frame = self.data.frame(row);
+            if mirrored {
+                for line in frame.chunks_exact(width * 3) {
+                    rgb.extend(line.chunks_exact(3).rev().flatten());
+                }
+            } else {
+                rgb.extend_from_slice(frame);
+            }
         }
         let b = own.len();
         let cpu = &Device::Cpu;
@@ -181,6 +216,17 @@ impl TrainingSet {
             weights: Tensor::from_vec(weights, b, cpu)?,
             previous: Tensor::from_vec(previous, b, cpu)?,
         })
+    }
+}
+
+/// `code` (a VLN-CE action) in the mirror image: TURN_LEFT and TURN_RIGHT swap.
+fn mirror_action(code: u32, mirrored: bool) -> u32 {
+    let left = action_index(DiscreteAction::TurnLeft);
+    let right = action_index(DiscreteAction::TurnRight);
+    match mirrored {
+        true if code == left => right,
+        true if code == right => left,
+        _ => code,
     }
 }
 
@@ -221,12 +267,14 @@ mod tests {
                 Window {
                     episode: 0,
                     start: 0,
-                    len: 3
+                    len: 3,
+                    mirrored: false,
                 },
                 Window {
                     episode: 0,
                     start: 3,
-                    len: 2
+                    len: 2,
+                    mirrored: false,
                 }
             ]
         );
@@ -268,5 +316,63 @@ mod tests {
         let executed = TrainingSet::new(data.clone(), &tokenizer, LabelSource::Executed);
         assert_eq!(expert.labels, data.expert);
         assert_eq!(executed.labels, [2, 2, 2, 2]);
+    }
+
+    #[test]
+    fn a_mirrored_window_flips_its_frames_swaps_its_turns_and_its_left_and_right() {
+        let mut data = synthetic(1, 4, 16, 5);
+        data.episodes[0].instruction = "turn left then right and stop".into();
+        data.expert = vec![2, 3, 1, 0];
+        data.executed = data.expert.clone();
+        let (net, tokenizer) = net_for(&data);
+        let set = TrainingSet::new(data, &tokenizer, LabelSource::Expert);
+        let plain = set.windows(4, None);
+        let mirrored: Vec<Window> = plain
+            .iter()
+            .map(|w| Window {
+                mirrored: true,
+                ..*w
+            })
+            .collect();
+        let a = set.batch(&net, &plain, 4.0).expect("plain");
+        let b = set.batch(&net, &mirrored, 4.0).expect("mirrored");
+        let v = |t: &Tensor| t.to_vec1::<u32>().expect("u32");
+        assert_eq!(v(&a.labels), [2, 3, 1, 0]);
+        assert_eq!(v(&b.labels), [3, 2, 1, 0]);
+        assert_eq!(v(&b.previous), [NO_PREVIOUS_ACTION, 3, 2, 1]);
+        // The words swap, and nothing else in the instruction does.
+        let (left, right) = (
+            tokenizer.id("left").expect("left"),
+            tokenizer.id("right").expect("right"),
+        );
+        let words_a = a.tokens.get(0).expect("row").to_vec1::<u32>().expect("ids");
+        let words_b = b.tokens.get(0).expect("row").to_vec1::<u32>().expect("ids");
+        let swapped: Vec<u32> = words_a
+            .iter()
+            .map(|&t| {
+                if t == left {
+                    right
+                } else if t == right {
+                    left
+                } else {
+                    t
+                }
+            })
+            .collect();
+        assert_eq!(words_b, swapped);
+        assert_ne!(words_a, words_b);
+        // Each frame is its own image read right to left.
+        let reversed = Tensor::from_vec((0..16u32).rev().collect::<Vec<u32>>(), 16, &Device::Cpu)
+            .expect("indices");
+        let flipped = a.frames.index_select(&reversed, 3).expect("flip");
+        let diff = (flipped - &b.frames)
+            .expect("diff")
+            .abs()
+            .expect("abs")
+            .sum_all()
+            .expect("sum")
+            .to_scalar::<f32>()
+            .expect("scalar");
+        assert_eq!(diff, 0.0);
     }
 }

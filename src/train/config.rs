@@ -144,6 +144,10 @@ pub struct TrainConfig {
     /// Weight of STOP in the action loss (default 4: one STOP per ~40 decisions would otherwise be ignored).
     #[serde(default = "default_stop_weight")]
     pub stop_weight: f64,
+    /// Mirror half the training windows left to right, frames, turns and the words "left" and "right" together
+    /// (default false). Validation is never mirrored.
+    #[serde(default)]
+    pub mirror: bool,
     /// Labels of the bootstrap data (default `expert`; identical to `executed` for oracle data).
     #[serde(default = "default_labels")]
     pub labels: LabelSource,

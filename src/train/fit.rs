@@ -28,6 +28,8 @@ pub struct FitSettings {
     pub lambda: f64,
     /// STOP's weight in the action loss.
     pub stop_weight: f64,
+    /// Mirror each window left to right with probability 1/2 (augmentation; see `batch`).
+    pub mirror: bool,
 }
 
 /// Where training is, after each step.
@@ -112,7 +114,13 @@ pub fn run_epoch(
         settings.seed ^ 0x7a11_b001,
         settings.stage * 10_000 + epoch as u32,
     );
-    let windows = set.windows(settings.window, Some(&mut rng));
+    let mut windows = set.windows(settings.window, Some(&mut rng));
+    if settings.mirror {
+        // Drawn after the shuffle from the same stream, so a run without mirroring keeps its batch order.
+        for w in &mut windows {
+            w.mirrored = rng.chance(0.5);
+        }
+    }
     let batches: Vec<&[Window]> = windows.chunks(settings.windows_per_batch.max(1)).collect();
     let mut tally = Tally::default();
     for (i, windows) in batches.iter().enumerate() {
@@ -232,6 +240,7 @@ mod tests {
             window: 4,
             lambda: 0.1,
             stop_weight: 4.0,
+            mirror: false,
         }
     }
 

@@ -430,6 +430,7 @@ pub fn run(
             window: config.window,
             lambda: config.lambda,
             stop_weight: config.stop_weight,
+            mirror: config.mirror,
         };
         let mut last: Option<EpochStats> = None;
         for epoch in state.epochs_done..epochs {

@@ -117,11 +117,14 @@ impl WaitArg {
 }
 
 fn main() {
-    malloc_policy::pin_mmap_threshold();
+    let cli = Cli::parse();
+    malloc_policy::apply(match cli.command {
+        Command::Train(_) => malloc_policy::MallocPolicy::Tensors,
+        _ => malloc_policy::MallocPolicy::Streams,
+    });
     if let Err(err) = gaitgap::bridge::interrupt::install() {
         eprintln!("gaitgap: warning: cannot install the Ctrl-C handler: {err}");
     }
-    let cli = Cli::parse();
     let result = match cli.command {
         Command::Stand(args) => stand::run(&args),
         Command::Demo(args) => demo::run(&args),

@@ -38,6 +38,11 @@ impl Tokenizer {
         Tokenizer { ids, len }
     }
 
+    /// The id of `word` (lower case), if the vocabulary has it.
+    pub fn id(&self, word: &str) -> Option<u32> {
+        self.ids.get(word).copied()
+    }
+
     /// The ids of `text`, exactly `len` of them.
     pub fn encode(&self, text: &str) -> Vec<u32> {
         let mut ids: Vec<u32> = tokenize(text)
