@@ -16,13 +16,17 @@ start=$(date +%s)
 # Splits: seen (train) and unseen (val, test) scenes, generated from different seeds.
 split() { # name scene-seed scene-count episode-seed episodes-per-scene
   local name=$1
+  # A split left by an older recipe with another house count is made again, with its recorded data.
+  if [ -f "$work/$name.json.gz" ] && [ "$(ls -d "$work/scenes_$name"/house_* 2>/dev/null | wc -l)" != "$3" ]; then
+    rm -rf "$work/$name.json.gz" "$work/${name}_gt.json.gz" "$work/scenes_$name" "$work/data_$name"
+  fi
   if [ ! -f "$work/$name.json.gz" ]; then
     "$g" scenes generate --seed "$2" --count "$3" --out "$work/scenes_$name" >/dev/null
     "$g" episodes generate --scenes "$work/scenes_$name" --per-scene "$5" --seed "$4" \
       --out "$work/$name.json.gz" >/dev/null
   fi
 }
-split train 1001 12 11 15
+split train 1001 36 11 15
 split val 2002 3 22 10
 split test 3003 5 33 20
 
