@@ -170,15 +170,7 @@ impl TrainingSet {
                 });
                 let words = &self.tokens[w.episode];
                 match (w.mirrored, self.mirror_words) {
-                    (true, Some((left, right))) => tokens.extend(words.iter().map(|&t| {
-                        if t == left {
-                            right
-                        } else if t == right {
-                            left
-                        } else {
-                            t
-                        }
-                    })),
+                    (true, Some(pair)) => tokens.extend(words.iter().map(|&t| swapped(t, pair))),
                     _ => tokens.extend_from_slice(words),
                 }
             }
@@ -221,12 +213,25 @@ impl TrainingSet {
 
 /// `code` (a VLN-CE action) in the mirror image: TURN_LEFT and TURN_RIGHT swap.
 fn mirror_action(code: u32, mirrored: bool) -> u32 {
-    let left = action_index(DiscreteAction::TurnLeft);
-    let right = action_index(DiscreteAction::TurnRight);
-    match mirrored {
-        true if code == left => right,
-        true if code == right => left,
-        _ => code,
+    let turns = (
+        action_index(DiscreteAction::TurnLeft),
+        action_index(DiscreteAction::TurnRight),
+    );
+    if mirrored {
+        swapped(code, turns)
+    } else {
+        code
+    }
+}
+
+/// `value` with the two members of `pair` exchanged (anything else unchanged).
+fn swapped(value: u32, (a, b): (u32, u32)) -> u32 {
+    if value == a {
+        b
+    } else if value == b {
+        a
+    } else {
+        value
     }
 }
 
