@@ -60,12 +60,37 @@ fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
     write_recipe_with(dir, epochs, eval, "")
 }
 
+/// The smoke recipe with the decision index, an action history and its dropout: a resumed run must repeat the
+/// dropout's coin flips too.
+fn write_recipe_with_memory(dir: &Path, epochs: usize) -> PathBuf {
+    write_recipe_full(
+        dir,
+        epochs,
+        false,
+        "history_dropout = 0.5\n",
+        "step_buckets = 8\naction_history = 3\n",
+        "",
+    )
+}
+
 fn write_recipe_with(dir: &Path, epochs: usize, eval: bool, extra: &str) -> PathBuf {
+    write_recipe_full(dir, epochs, eval, "", "", extra)
+}
+
+fn write_recipe_full(
+    dir: &Path,
+    epochs: usize,
+    eval: bool,
+    top: &str,
+    model: &str,
+    extra: &str,
+) -> PathBuf {
     let mut recipe = format!(
         // Mirroring on: its coin flips are part of what a resumed run must repeat.
         "seed = 5\ntrain = [\"{}\"]\nout = \"run\"\nepochs = {epochs}\nwindows_per_batch = 4\nwindow = 8\n\
-         mirror = true\n\
-         [model]\nd_model = 32\nlayers = 1\nheads = 4\nconv_channels = [8, 16, 16]\nmax_instruction_tokens = 24\n",
+         mirror = true\n{top}\
+         [model]\nd_model = 32\nlayers = 1\nheads = 4\nconv_channels = [8, 16, 16]\nmax_instruction_tokens = 24\n\
+         {model}",
         dataset().display()
     );
     if eval {
@@ -202,12 +227,12 @@ fn bad_model_arguments_are_refused_with_what_to_do() {
 #[test]
 fn a_training_interrupted_by_sigint_resumes_to_bit_identical_weights() {
     let straight = scratch("straight");
-    let recipe = write_recipe(&straight, 3, false);
+    let recipe = write_recipe_with_memory(&straight, 3);
     let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
     assert!(output.status.success(), "{}", text(&output));
 
     let resumed = scratch("resumed");
-    let recipe = write_recipe(&resumed, 3, false);
+    let recipe = write_recipe_with_memory(&resumed, 3);
     let mut child = Command::new(common::gaitgap_bin())
         .args(["train", "--config", recipe.to_str().expect("utf-8")])
         .stdout(std::process::Stdio::null())

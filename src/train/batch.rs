@@ -13,7 +13,7 @@ use super::config::LabelSource;
 use crate::control::DiscreteAction;
 use crate::dataset::Dataset;
 use crate::policy::latentpilot::model::{action_index, NO_PREVIOUS_ACTION};
-use crate::policy::latentpilot::{LatentPilotNet, LatentPilotResult, Tokenizer};
+use crate::policy::latentpilot::{LatentPilotNet, LatentPilotResult, Past, Tokenizer};
 use crate::rng::Rng;
 
 /// A dataset ready for batches: token ids per episode, the label of every row.
@@ -40,6 +40,9 @@ pub struct Window {
     pub len: usize,
     /// Mirrored left to right (see the module note).
     pub mirrored: bool,
+    /// Its decisions' action history beyond the previous action reads "none yet" (training augmentation: a
+    /// network that can copy its own recent actions learns to lean on them instead of on the frame).
+    pub history_dropped: bool,
 }
 
 /// The tensors of one batch.
@@ -62,8 +65,9 @@ pub struct Batch {
     pub labels: Tensor,
     /// Loss weight of each decision's label, [B].
     pub weights: Tensor,
-    /// The previous executed action of each decision ([`NO_PREVIOUS_ACTION`] at an episode's first), [B] u32.
-    pub previous: Tensor,
+    /// The executed actions before each decision, most recent first ([`NO_PREVIOUS_ACTION`] before its
+    /// episode's start), and its decision index.
+    pub past: Past,
 }
 
 impl TrainingSet {
@@ -113,6 +117,7 @@ impl TrainingSet {
                         start,
                         len: window.min(entry.decisions - start),
                         mirrored: false,
+                        history_dropped: false,
                     })
             })
             .collect();
@@ -136,7 +141,9 @@ impl TrainingSet {
         let mut mask = Vec::new();
         let mut labels = Vec::new();
         let mut weights = Vec::new();
-        let mut previous = Vec::new();
+        let columns = net.config().past_actions();
+        let mut past_actions = Vec::new();
+        let mut steps = Vec::new();
         let mut tokens: Vec<u32> = Vec::new();
         let mut mirrored_frames: Vec<bool> = Vec::new();
         // The placeholder's index is M, known only at the end: marked here, filled below.
@@ -163,11 +170,15 @@ impl TrainingSet {
                 let label = self.labels[row];
                 labels.push(mirror_action(u32::from(label), w.mirrored));
                 weights.push(if label == 0 { stop_weight } else { 1.0 });
-                previous.push(if self.data.step[row] == 0 || row == 0 {
-                    NO_PREVIOUS_ACTION
-                } else {
-                    mirror_action(u32::from(self.data.executed[row - 1]), w.mirrored)
-                });
+                let step = self.data.step[row] as usize;
+                steps.push(step);
+                past_actions.extend((1..=columns).map(|back| {
+                    if back > step || back > row || (w.history_dropped && back > 1) {
+                        NO_PREVIOUS_ACTION
+                    } else {
+                        mirror_action(u32::from(self.data.executed[row - back]), w.mirrored)
+                    }
+                }));
                 let words = &self.tokens[w.episode];
                 match (w.mirrored, self.mirror_words) {
                     (true, Some(pair)) => tokens.extend(words.iter().map(|&t| swapped(t, pair))),
@@ -206,7 +217,7 @@ impl TrainingSet {
             target_mask: Tensor::from_vec(mask, b, cpu)?,
             labels: Tensor::from_vec(labels, b, cpu)?,
             weights: Tensor::from_vec(weights, b, cpu)?,
-            previous: Tensor::from_vec(previous, b, cpu)?,
+            past: Past::new(net.config(), past_actions, &steps)?,
         })
     }
 }
@@ -253,6 +264,8 @@ mod tests {
             heads: 2,
             conv_channels: [4, 4, 8],
             max_instruction_tokens: 12,
+            step_buckets: 3,
+            action_history: 2,
             ..ModelConfig::with_vocab(vocabulary(&texts))
         };
         let tokenizer = Tokenizer::new(&config.vocab, 12);
@@ -274,12 +287,14 @@ mod tests {
                     start: 0,
                     len: 3,
                     mirrored: false,
+                    history_dropped: false,
                 },
                 Window {
                     episode: 0,
                     start: 3,
                     len: 2,
                     mirrored: false,
+                    history_dropped: false,
                 }
             ]
         );
@@ -295,16 +310,38 @@ mod tests {
             batch.target_mask.to_vec1::<f32>().expect("mask"),
             [1.0, 1.0, 1.0, 0.0, 0.0]
         );
-        // Each decision reads the action executed before it; the first reads "none yet".
-        let executed: Vec<u32> = set.data.executed.iter().map(|&a| u32::from(a)).collect();
+        // Each decision reads the two actions executed before it, most recent first ("none yet" before the
+        // episode's start), and its decision index capped at the last of 3 buckets.
+        let e: Vec<u32> = set.data.executed.iter().map(|&a| u32::from(a)).collect();
+        let none = NO_PREVIOUS_ACTION;
         assert_eq!(
-            v(&batch.previous),
+            batch.past.actions.to_vec2::<u32>().expect("past"),
             [
-                NO_PREVIOUS_ACTION,
-                executed[0],
-                executed[1],
-                executed[2],
-                executed[3]
+                [none, none],
+                [e[0], none],
+                [e[1], e[0]],
+                [e[2], e[1]],
+                [e[3], e[2]]
+            ]
+        );
+        assert_eq!(v(&batch.past.steps), [0, 1, 2, 2, 2]);
+        // A window whose history is dropped keeps only the previous action.
+        let dropped: Vec<Window> = windows
+            .iter()
+            .map(|w| Window {
+                history_dropped: true,
+                ..*w
+            })
+            .collect();
+        let batch = set.batch(&net, &dropped, 4.0).expect("batch");
+        assert_eq!(
+            batch.past.actions.to_vec2::<u32>().expect("past"),
+            [
+                [none, none],
+                [e[0], none],
+                [e[1], none],
+                [e[2], none],
+                [e[3], none]
             ]
         );
         // The last decision is the STOP, weighted.
@@ -344,7 +381,11 @@ mod tests {
         let v = |t: &Tensor| t.to_vec1::<u32>().expect("u32");
         assert_eq!(v(&a.labels), [2, 3, 1, 0]);
         assert_eq!(v(&b.labels), [3, 2, 1, 0]);
-        assert_eq!(v(&b.previous), [NO_PREVIOUS_ACTION, 3, 2, 1]);
+        let none = NO_PREVIOUS_ACTION;
+        assert_eq!(
+            b.past.actions.to_vec2::<u32>().expect("past"),
+            [[none, none], [3, none], [2, 3], [1, 2]]
+        );
         // The words swap, and nothing else in the instruction does.
         let (left, right) = (
             tokenizer.id("left").expect("left"),

@@ -36,6 +36,11 @@ pub struct ModelShape {
     pub max_instruction_tokens: usize,
     /// Feed the previous executed action to the action position (default true).
     pub previous_action: bool,
+    /// Buckets of the decision-index embedding (decisions already taken, capped at the last bucket) added to
+    /// the action position (default 0: none).
+    pub step_buckets: usize,
+    /// The last K executed actions as K tokens before the Pilot slot (default 0: none).
+    pub action_history: usize,
 }
 
 impl Default for ModelShape {
@@ -48,6 +53,8 @@ impl Default for ModelShape {
             conv_channels: [16, 32, 48],
             max_instruction_tokens: 48,
             previous_action: true,
+            step_buckets: 0,
+            action_history: 0,
         }
     }
 }
@@ -148,6 +155,10 @@ pub struct TrainConfig {
     /// (default false). Validation is never mirrored.
     #[serde(default)]
     pub mirror: bool,
+    /// Probability that a training window's action history (the model's `action_history` tokens beyond the
+    /// previous action) reads "none yet" (default 0). Validation never drops it.
+    #[serde(default)]
+    pub history_dropout: f64,
     /// Labels of the bootstrap data (default `expert`; identical to `executed` for oracle data).
     #[serde(default = "default_labels")]
     pub labels: LabelSource,
@@ -226,6 +237,12 @@ impl TrainConfig {
         }
         if self.windows_per_batch == 0 || self.window == 0 {
             return fail("`windows_per_batch` and `window` must be at least 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.history_dropout) {
+            return fail(format!(
+                "`history_dropout` {} must be a probability in [0, 1]",
+                self.history_dropout
+            ));
         }
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return fail(format!("`lambda` {} must be >= 0", self.lambda));

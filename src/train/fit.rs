@@ -30,6 +30,8 @@ pub struct FitSettings {
     pub stop_weight: f64,
     /// Mirror each window left to right with probability 1/2 (augmentation; see `batch`).
     pub mirror: bool,
+    /// Probability that a window's action history beyond the previous action is dropped (see `batch`).
+    pub history_dropout: f64,
 }
 
 /// Where training is, after each step.
@@ -119,6 +121,12 @@ pub fn run_epoch(
         // Drawn after the shuffle from the same stream, so a run without mirroring keeps its batch order.
         for w in &mut windows {
             w.mirrored = rng.chance(0.5);
+        }
+    }
+    if settings.history_dropout > 0.0 {
+        // Drawn after the shuffle and the mirror coins, so a run without it keeps its batches.
+        for w in &mut windows {
+            w.history_dropped = rng.chance(settings.history_dropout);
         }
     }
     let batches: Vec<&[Window]> = windows.chunks(settings.windows_per_batch.max(1)).collect();
@@ -211,6 +219,8 @@ mod tests {
             heads: 4,
             max_instruction_tokens: 12,
             conv_channels: [8, 8, 16],
+            step_buckets: 6,
+            action_history: 3,
             ..ModelConfig::with_vocab(vocabulary(texts))
         }
     }
@@ -241,6 +251,7 @@ mod tests {
             lambda: 0.1,
             stop_weight: 4.0,
             mirror: false,
+            history_dropout: 0.0,
         }
     }
 

@@ -37,7 +37,7 @@ pub fn losses(net: &LatentPilotNet, batch: &Batch, lambda: f64) -> LatentPilotRe
     let own = visual.index_select(&batch.own_frame, 0)?;
     let slot_source = Tensor::cat(&[&pooled, net.placeholder()], 0)?;
     let slot = slot_source.index_select(&batch.slot_source, 0)?;
-    let decision = net.decide(&batch.tokens, &own, &slot, &batch.previous)?;
+    let decision = net.decide(&batch.tokens, &own, &slot, &batch.past)?;
 
     let log_p = candle_nn::ops::log_softmax(&decision.logits, D::Minus1)?;
     let picked = log_p.gather(&batch.labels.unsqueeze(1)?, 1)?.squeeze(1)?;

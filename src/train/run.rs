@@ -218,6 +218,8 @@ fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
         conv_channels: shape.conv_channels,
         max_instruction_tokens: shape.max_instruction_tokens,
         previous_action: shape.previous_action,
+        step_buckets: shape.step_buckets,
+        action_history: shape.action_history,
         vocab: vocabulary(&texts),
     })
 }
@@ -431,6 +433,7 @@ pub fn run(
             lambda: config.lambda,
             stop_weight: config.stop_weight,
             mirror: config.mirror,
+            history_dropout: config.history_dropout,
         };
         let mut last: Option<EpochStats> = None;
         for epoch in state.epochs_done..epochs {

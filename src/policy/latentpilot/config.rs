@@ -29,6 +29,14 @@ pub struct ModelConfig {
     /// to the action position (default true; models written before it lack the key and read false).
     #[serde(default)]
     pub previous_action: bool,
+    /// Buckets of the decision-index embedding added to the action position: the number of decisions already
+    /// taken in the episode, capped at `step_buckets − 1` (default 0: none; models written before it read 0).
+    #[serde(default)]
+    pub step_buckets: usize,
+    /// The last K executed actions, most recent first, as K tokens before the Pilot slot (default 0: none;
+    /// models written before it read 0).
+    #[serde(default)]
+    pub action_history: usize,
     /// Instruction vocabulary: `<pad>`, `<unk>`, then the training episodes' words sorted. A word not in it reads
     /// as `<unk>`.
     pub vocab: Vec<String>,
@@ -47,6 +55,8 @@ impl ModelConfig {
             conv_channels: [16, 32, 48],
             max_instruction_tokens: 48,
             previous_action: true,
+            step_buckets: 0,
+            action_history: 0,
             vocab,
         }
     }
@@ -57,9 +67,21 @@ impl ModelConfig {
         side * side
     }
 
-    /// Tokens per decision: instruction, visual tokens, the Pilot slot and the action position.
+    /// Tokens per decision: instruction, visual tokens, the action history, the Pilot slot and the action
+    /// position.
     pub fn sequence_len(&self) -> usize {
-        self.max_instruction_tokens + self.visual_tokens() + 2
+        self.max_instruction_tokens + self.visual_tokens() + self.action_history + 2
+    }
+
+    /// Columns of a decision's past actions ([`super::model::Past::actions`]): the history, or at least the
+    /// previous action.
+    pub fn past_actions(&self) -> usize {
+        self.action_history.max(1)
+    }
+
+    /// The decision-index embedding's row for a decision after `steps` earlier ones (0 without the embedding).
+    pub fn step_bucket(&self, steps: usize) -> u32 {
+        steps.min(self.step_buckets.saturating_sub(1)) as u32
     }
 
     /// Checks the sizes; `origin` names the file in the message.
@@ -84,6 +106,12 @@ impl ModelConfig {
         }
         if self.layers == 0 || self.mlp_ratio == 0 || self.max_instruction_tokens == 0 {
             return fail("layers, mlp_ratio and max_instruction_tokens must be at least 1".into());
+        }
+        if self.action_history > 64 || self.step_buckets > 4096 {
+            return fail(format!(
+                "action_history {} must be at most 64 and step_buckets {} at most 4096",
+                self.action_history, self.step_buckets
+            ));
         }
         if self.conv_channels.contains(&0) {
             return fail("conv_channels must all be at least 1".into());

@@ -19,6 +19,6 @@ pub mod tokens;
 pub use cache::PilotCache;
 pub use config::ModelConfig;
 pub use error::{LatentPilotError, LatentPilotResult};
-pub use model::{action_index, Decision, LatentPilotNet, ACTIONS};
+pub use model::{action_index, Decision, LatentPilotNet, Past, ACTIONS};
 pub use policy::{LatentPilotFactory, LatentPilotModel, LatentPilotPolicy};
 pub use tokens::{vocabulary, Tokenizer};

@@ -1,6 +1,7 @@
 //! The network: vision encoder E_φ, decision backbone F_θ (a causal transformer), action head and Pilot module G_ψ.
 //!
-//! One decision reads the sequence `[instruction tokens ; visual tokens of o_t ; Pilot slot ; action position]`.
+//! One decision reads the sequence `[instruction tokens ; visual tokens of o_t ; action history ; Pilot slot ;
+//! action position]` (the action history only in a model configured with one).
 //! The action head reads the last position; G_ψ (one linear layer) reads the Pilot position and gives z_t, the
 //! model's guess of the pooled visual features two frames ahead. At inference the slot holds z_{t−1} from the
 //! PilotCache (the learned placeholder z_0 at an episode's first decision); in training it holds the pooled
@@ -50,11 +51,58 @@ pub struct LatentPilotNet {
     placeholder: Tensor,
     action_query: Tensor,
     previous_action: Option<Tensor>,
+    step_embedding: Option<Tensor>,
+    history: Option<History>,
     blocks: Vec<Block>,
     final_norm: LayerNorm,
     action_head: Linear,
     pilot_module: Linear,
     mask: Tensor,
+}
+
+/// The action-history tokens' parameters: an embedding per action code (and "none yet") and one per position.
+#[derive(Debug)]
+struct History {
+    action: Tensor,
+    position: Tensor,
+}
+
+/// What a batch of decisions knows of its episodes' past, besides z_{t−1}.
+#[derive(Clone, Debug)]
+pub struct Past {
+    /// Executed actions, most recent first, [B, [`ModelConfig::past_actions`]] u32: column k holds the action
+    /// k + 1 decisions back, or [`NO_PREVIOUS_ACTION`] before the episode's first decision.
+    pub actions: Tensor,
+    /// [`ModelConfig::step_bucket`] of the decisions already taken in the episode, [B] u32.
+    pub steps: Tensor,
+}
+
+impl Past {
+    /// From rows of `config.past_actions()` action codes (most recent first) and each row's earlier decisions.
+    pub fn new(
+        config: &ModelConfig,
+        actions: Vec<u32>,
+        steps: &[usize],
+    ) -> LatentPilotResult<Past> {
+        let batch = steps.len();
+        let columns = config.past_actions();
+        if actions.len() != batch * columns {
+            return Err(LatentPilotError::Input(format!(
+                "{} past actions for {batch} decisions of {columns}",
+                actions.len()
+            )));
+        }
+        if let Some(bad) = actions.iter().find(|&&a| a > NO_PREVIOUS_ACTION) {
+            return Err(LatentPilotError::Input(format!(
+                "past action code {bad} is not an action (0..=3) or none yet ({NO_PREVIOUS_ACTION})"
+            )));
+        }
+        let buckets: Vec<u32> = steps.iter().map(|&s| config.step_bucket(s)).collect();
+        Ok(Past {
+            actions: Tensor::from_vec(actions, (batch, columns), &Device::Cpu)?,
+            steps: Tensor::from_vec(buckets, batch, &Device::Cpu)?,
+        })
+    }
 }
 
 /// What one batch of decisions produced.
@@ -106,6 +154,27 @@ impl LatentPilotNet {
         } else {
             None
         };
+        let step_embedding = if config.step_buckets > 0 {
+            Some(params.create("action.step", &[config.step_buckets, d], Init::Normal(0.02))?)
+        } else {
+            None
+        };
+        let history = if config.action_history > 0 {
+            Some(History {
+                action: params.create(
+                    "history.action",
+                    &[ACTIONS.len() + 1, d],
+                    Init::Normal(0.02),
+                )?,
+                position: params.create(
+                    "history.position",
+                    &[config.action_history, d],
+                    Init::Normal(0.02),
+                )?,
+            })
+        } else {
+            None
+        };
         let blocks = (0..config.layers)
             .map(|i| Block::new(&mut params, i, d, config.heads, config.mlp_ratio))
             .collect::<LatentPilotResult<Vec<_>>>()?;
@@ -124,6 +193,8 @@ impl LatentPilotNet {
             placeholder,
             action_query,
             previous_action,
+            step_embedding,
+            history,
             blocks,
             final_norm,
             action_head,
@@ -205,14 +276,14 @@ impl LatentPilotNet {
 
     /// F_θ, the action head and G_ψ for a batch: `tokens` [B, L] u32, `visual` [B, N_v, d] from
     /// [`Self::encode`], `slot` [B, d] (z_{t−1}, the placeholder, or a privileged input in training),
-    /// `previous` [B] u32 the previous executed action's code ([`NO_PREVIOUS_ACTION`] at an episode's first
-    /// decision; read only by a model configured with `previous_action`).
+    /// `past` the executed actions and decision counts (read only as the configuration asks: the previous
+    /// action, the decision index, the action history).
     pub fn decide(
         &self,
         tokens: &Tensor,
         visual: &Tensor,
         slot: &Tensor,
-        previous: &Tensor,
+        past: &Past,
     ) -> LatentPilotResult<Decision> {
         let (batch, _) = tokens.dims2()?;
         let d = self.config.d_model;
@@ -225,10 +296,30 @@ impl LatentPilotNet {
         let slot = slot.unsqueeze(1)?.broadcast_add(&self.pilot_type)?;
         let query = self.action_query.unsqueeze(0)?.repeat((batch, 1, 1))?;
         let query = match &self.previous_action {
-            Some(table) => (query + table.index_select(previous, 0)?.unsqueeze(1)?)?,
+            Some(table) => {
+                let previous = past.actions.narrow(1, 0, 1)?.squeeze(1)?.contiguous()?;
+                (query + table.index_select(&previous, 0)?.unsqueeze(1)?)?
+            }
             None => query,
         };
-        let mut x = Tensor::cat(&[&words, &visual, &slot, &query], 1)?;
+        let query = match &self.step_embedding {
+            Some(table) => (query + table.index_select(&past.steps, 0)?.unsqueeze(1)?)?,
+            None => query,
+        };
+        let mut parts = vec![words, visual];
+        if let Some(history) = &self.history {
+            let k = self.config.action_history;
+            let codes = past.actions.narrow(1, 0, k)?.flatten_all()?.contiguous()?;
+            let embedded = history
+                .action
+                .index_select(&codes, 0)?
+                .reshape((batch, k, d))?
+                .broadcast_add(&history.position)?;
+            parts.push(embedded);
+        }
+        parts.push(slot);
+        parts.push(query);
+        let mut x = Tensor::cat(&parts, 1)?;
         for block in &self.blocks {
             x = block.forward(&x, &self.mask)?;
         }

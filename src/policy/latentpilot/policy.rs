@@ -7,7 +7,7 @@ use candle_core::Tensor;
 
 use super::cache::PilotCache;
 use super::error::{LatentPilotError, LatentPilotResult};
-use super::model::{action_index, argmax_rows, LatentPilotNet, ACTIONS, NO_PREVIOUS_ACTION};
+use super::model::{action_index, argmax_rows, LatentPilotNet, Past, ACTIONS, NO_PREVIOUS_ACTION};
 use super::tokens::Tokenizer;
 use crate::control::DiscreteAction;
 use crate::nav::GridPlanner;
@@ -104,7 +104,10 @@ pub struct LatentPilotPolicy {
     sensors: SensorRequest,
     cache: PilotCache,
     tokens: Option<Tensor>,
-    previous: u32,
+    /// Executed actions of the episode, most recent first (`past_actions` of them, "none yet" before its start).
+    past_actions: Vec<u32>,
+    /// Decisions taken in the episode.
+    steps: usize,
 }
 
 impl LatentPilotPolicy {
@@ -120,7 +123,8 @@ impl LatentPilotPolicy {
             },
             cache: PilotCache::new(model.net.placeholder().clone()),
             tokens: None,
-            previous: NO_PREVIOUS_ACTION,
+            past_actions: vec![NO_PREVIOUS_ACTION; config.past_actions()],
+            steps: 0,
             model,
         }
     }
@@ -130,7 +134,8 @@ impl LatentPilotPolicy {
         let ids = self.tokenizer.encode(instruction);
         self.tokens = Some(self.model.net.tokens_tensor(&ids, 1)?);
         self.cache.reset();
-        self.previous = NO_PREVIOUS_ACTION;
+        self.past_actions.fill(NO_PREVIOUS_ACTION);
+        self.steps = 0;
         Ok(())
     }
 
@@ -143,19 +148,23 @@ impl LatentPilotPolicy {
         let net = &self.model.net;
         let frames = net.frames_tensor(rgb, 1)?;
         let visual = net.encode(&frames)?;
-        let previous = Tensor::new(&[self.previous], &candle_core::Device::Cpu)?;
-        let decision = net.decide(tokens, &visual, self.cache.read(), &previous)?;
+        let past = Past::new(net.config(), self.past_actions.clone(), &[self.steps])?;
+        let decision = net.decide(tokens, &visual, self.cache.read(), &past)?;
         self.cache.write(&decision.pilot);
         let index = argmax_rows(&decision.logits)?.first().copied().unwrap_or(0);
         let action = ACTIONS[index as usize % ACTIONS.len()];
-        self.previous = action_index(action);
+        self.past_actions.rotate_right(1);
+        self.past_actions[0] = action_index(action);
+        self.steps += 1;
         Ok(action)
     }
 
     /// Tells the policy that `action` was executed instead of its own choice (an expert takeover), so its next
     /// decision reads the action that really happened.
     pub fn executed(&mut self, action: DiscreteAction) {
-        self.previous = action_index(action);
+        if let Some(last) = self.past_actions.first_mut() {
+            *last = action_index(action);
+        }
     }
 
     /// The PilotCache (z_t after the last decision).
@@ -213,6 +222,8 @@ mod tests {
             d_model: 32,
             conv_channels: [8, 8, 16],
             max_instruction_tokens: 10,
+            step_buckets: 4,
+            action_history: 3,
             ..ModelConfig::with_vocab(vocabulary(&["go past the sofa and stop by the bed"]))
         };
         let net = LatentPilotNet::new(config, seed).expect("net");
@@ -266,11 +277,14 @@ mod tests {
             .encode(&net.frames_tensor(&frames[1], 1).expect("f"))
             .expect("enc");
         let slot = Tensor::from_vec(z1.clone(), (1, 32), &candle_core::Device::Cpu).expect("slot");
-        let previous =
-            Tensor::new(&[action_index(first)], &candle_core::Device::Cpu).expect("prev");
-        let by_hand = net
-            .decide(&tokens, &visual, &slot, &previous)
-            .expect("decide");
+        // The history holds the first action, then "none yet"; one decision was taken.
+        let past = Past::new(
+            net.config(),
+            vec![action_index(first), NO_PREVIOUS_ACTION, NO_PREVIOUS_ACTION],
+            &[1],
+        )
+        .expect("past");
+        let by_hand = net.decide(&tokens, &visual, &slot, &past).expect("decide");
         policy.decide(&frames[1]).expect("second");
         assert_eq!(values(policy.cache().read()), values(&by_hand.pilot));
         assert_ne!(values(policy.cache().read()), z1);
@@ -280,6 +294,38 @@ mod tests {
         assert_eq!(values(policy.cache().read()), values(net.placeholder()));
         policy.decide(&frames[0]).expect("first again");
         assert_eq!(values(policy.cache().read()), z1);
+    }
+
+    #[test]
+    fn the_decision_index_and_each_remembered_action_reach_the_logits() {
+        let model = model(3);
+        let net = model.net();
+        let tokens = net
+            .tokens_tensor(
+                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
+                1,
+            )
+            .expect("tokens");
+        let visual = net
+            .encode(&net.frames_tensor(&frames(1, 6)[0], 1).expect("f"))
+            .expect("enc");
+        let logits = |actions: Vec<u32>, steps: usize| {
+            let past = Past::new(net.config(), actions, &[steps]).expect("past");
+            values(
+                &net.decide(&tokens, &visual, net.placeholder(), &past)
+                    .expect("decide")
+                    .logits,
+            )
+        };
+        let base = logits(vec![1, 2, 3], 3);
+        // Another decision index (buckets 0..=3; 7 reads as 3, the last).
+        assert_ne!(logits(vec![1, 2, 3], 1), base);
+        assert_eq!(logits(vec![1, 2, 3], 7), base);
+        // Each remembered action, the oldest too.
+        assert_ne!(logits(vec![0, 2, 3], 3), base);
+        assert_ne!(logits(vec![1, 2, 0], 3), base);
+        // A code that is not an action is refused.
+        assert!(Past::new(net.config(), vec![1, 2, 9], &[3]).is_err());
     }
 
     #[test]
