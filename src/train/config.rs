@@ -77,7 +77,9 @@ pub struct PilotLoopConfig {
     /// Learning rate of the fine-tuning (default 5e-4).
     #[serde(default = "default_round_lr")]
     pub lr: f64,
-    /// Labels of the rollout decisions (default `expert`, DAgger; `executed` is the paper's rule).
+    /// Labels of the rollout decisions (default `executed`, the paper's collected actions: one round from the
+    /// same bootstrap and the same rollouts scored SR 20.0 % with them against 14.0 % with `expert`, DAgger;
+    /// README).
     #[serde(default = "default_round_labels")]
     pub labels: LabelSource,
     /// Only the first N episodes per round (default all).
@@ -102,7 +104,7 @@ fn default_round_lr() -> f64 {
     5e-4
 }
 fn default_round_labels() -> LabelSource {
-    LabelSource::Expert
+    LabelSource::Executed
 }
 
 /// Closed-loop evaluation of a trained model (after training and after each PilotLoop round).
