@@ -106,8 +106,6 @@ pub struct LatentPilotPolicy {
     tokens: Option<Tensor>,
     /// Executed actions of the episode, most recent first (`past_actions` of them, "none yet" before its start).
     past_actions: Vec<u32>,
-    /// Decisions taken in the episode.
-    steps: usize,
 }
 
 impl LatentPilotPolicy {
@@ -124,7 +122,6 @@ impl LatentPilotPolicy {
             cache: PilotCache::new(model.net.placeholder().clone()),
             tokens: None,
             past_actions: vec![NO_PREVIOUS_ACTION; config.past_actions()],
-            steps: 0,
             model,
         }
     }
@@ -135,7 +132,6 @@ impl LatentPilotPolicy {
         self.tokens = Some(self.model.net.tokens_tensor(&ids, 1)?);
         self.cache.reset();
         self.past_actions.fill(NO_PREVIOUS_ACTION);
-        self.steps = 0;
         Ok(())
     }
 
@@ -148,14 +144,18 @@ impl LatentPilotPolicy {
         let net = &self.model.net;
         let frames = net.frames_tensor(rgb, 1)?;
         let visual = net.encode(&frames)?;
-        let past = Past::new(net.config(), self.past_actions.clone(), &[self.steps])?;
+        // The cache is written once per decision, so its count is the decisions already taken.
+        let past = Past::new(
+            net.config(),
+            self.past_actions.clone(),
+            &[self.cache.writes()],
+        )?;
         let decision = net.decide(tokens, &visual, self.cache.read(), &past)?;
         self.cache.write(&decision.pilot);
         let index = argmax_rows(&decision.logits)?.first().copied().unwrap_or(0);
         let action = ACTIONS[index as usize % ACTIONS.len()];
         self.past_actions.rotate_right(1);
         self.past_actions[0] = action_index(action);
-        self.steps += 1;
         Ok(action)
     }
 
