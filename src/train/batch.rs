@@ -55,7 +55,8 @@ pub struct Batch {
     /// Frame of each decision (into `frames`), [B].
     pub own_frame: Tensor,
     /// Pilot slot source of each decision: a frame index (its next frame, or its own at an episode's last
-    /// decision) or M for the placeholder z_0 (an episode's first decision), [B].
+    /// decision) or M for the placeholder z_0 (an episode's first decision, and every decision without Pilot
+    /// feedback), [B].
     pub slot_source: Tensor,
     /// Pilot target frame of each decision (two ahead; 0 where there is none), [B].
     pub target_frame: Tensor,
@@ -142,6 +143,7 @@ impl TrainingSet {
         let mut labels = Vec::new();
         let mut weights = Vec::new();
         let columns = net.config().past_actions();
+        let feedback = net.config().pilot_feedback;
         let mut past_actions = Vec::new();
         let mut steps = Vec::new();
         let mut tokens: Vec<u32> = Vec::new();
@@ -157,7 +159,7 @@ impl TrainingSet {
                 let local = (t - w.start) as u32;
                 let row = entry.first_row + t;
                 own.push(base + local);
-                slot.push(if self.data.step[row] == 0 {
+                slot.push(if !feedback || self.data.step[row] == 0 {
                     PLACEHOLDER
                 } else if t + 1 < entry.decisions {
                     base + local + 1
@@ -253,6 +255,10 @@ mod tests {
     use crate::policy::latentpilot::{vocabulary, ModelConfig};
 
     fn net_for(data: &Dataset) -> (LatentPilotNet, Tokenizer) {
+        net_with_feedback(data, true)
+    }
+
+    fn net_with_feedback(data: &Dataset, pilot_feedback: bool) -> (LatentPilotNet, Tokenizer) {
         let texts: Vec<String> = data
             .episodes
             .iter()
@@ -266,6 +272,7 @@ mod tests {
             max_instruction_tokens: 12,
             step_buckets: 3,
             action_history: 2,
+            pilot_feedback,
             ..ModelConfig::with_vocab(vocabulary(&texts))
         };
         let tokenizer = Tokenizer::new(&config.vocab, 12);
@@ -347,6 +354,19 @@ mod tests {
         // The last decision is the STOP, weighted.
         assert_eq!(v(&batch.labels)[4], 0);
         assert_eq!(batch.weights.to_vec1::<f32>().expect("w")[4], 4.0);
+    }
+
+    #[test]
+    fn without_pilot_feedback_every_slot_reads_the_placeholder() {
+        // The same episode and windows as above: only the slot changes, every decision reads z_0 (index M = 7).
+        let data = synthetic(1, 5, 16, 2);
+        let (net, tokenizer) = net_with_feedback(&data, false);
+        let set = TrainingSet::new(data, &tokenizer, LabelSource::Expert);
+        let batch = set.batch(&net, &set.windows(3, None), 4.0).expect("batch");
+        let v = |t: &Tensor| t.to_vec1::<u32>().expect("u32");
+        assert_eq!(v(&batch.slot_source), [7, 7, 7, 7, 7]);
+        assert_eq!(v(&batch.own_frame), [0, 1, 2, 5, 6]);
+        assert_eq!(v(&batch.target_frame), [2, 3, 4, 0, 0]);
     }
 
     #[test]

@@ -41,6 +41,8 @@ pub struct ModelShape {
     pub step_buckets: usize,
     /// The last K executed actions as K tokens before the Pilot slot (default 0: none).
     pub action_history: usize,
+    /// Carry z_{t−1} in the Pilot slot (default true; false: the slot always holds z_0, see `ModelConfig`).
+    pub pilot_feedback: bool,
 }
 
 impl Default for ModelShape {
@@ -55,6 +57,7 @@ impl Default for ModelShape {
             previous_action: true,
             step_buckets: 0,
             action_history: 0,
+            pilot_feedback: true,
         }
     }
 }

@@ -220,6 +220,7 @@ fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
         previous_action: shape.previous_action,
         step_buckets: shape.step_buckets,
         action_history: shape.action_history,
+        pilot_feedback: shape.pilot_feedback,
         vocab: vocabulary(&texts),
     })
 }

@@ -37,9 +37,19 @@ pub struct ModelConfig {
     /// models written before it read 0).
     #[serde(default)]
     pub action_history: usize,
+    /// The Pilot slot carries z_{t−1} from decision to decision (default true: LatentPilot, trained with the
+    /// next frame's pooled features v̄_{t+1} in the slot; models written before it read true). False: the slot
+    /// holds the placeholder z_0 at every decision, in training and at inference, so the network sees no
+    /// privileged input in training and no latent memory at inference (z_t is still computed and cached).
+    #[serde(default = "default_pilot_feedback")]
+    pub pilot_feedback: bool,
     /// Instruction vocabulary: `<pad>`, `<unk>`, then the training episodes' words sorted. A word not in it reads
     /// as `<unk>`.
     pub vocab: Vec<String>,
+}
+
+fn default_pilot_feedback() -> bool {
+    true
 }
 
 impl ModelConfig {
@@ -57,6 +67,7 @@ impl ModelConfig {
             previous_action: true,
             step_buckets: 0,
             action_history: 0,
+            pilot_feedback: true,
             vocab,
         }
     }
@@ -123,5 +134,22 @@ impl ModelConfig {
             return fail(format!("hfov_deg {} is outside (1, 170)", self.hfov_deg));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_model_file_without_the_newer_keys_reads_them_as_the_first_models_had_them() {
+        let text = r#"{"image_size": 64, "hfov_deg": 90.0, "d_model": 64, "layers": 2, "heads": 4,
+            "mlp_ratio": 2, "conv_channels": [16, 32, 48], "max_instruction_tokens": 48,
+            "vocab": ["<pad>", "<unk>", "go"]}"#;
+        let config: ModelConfig = serde_json::from_str(text).expect("old model file");
+        assert!(!config.previous_action);
+        assert_eq!((config.step_buckets, config.action_history), (0, 0));
+        assert!(config.pilot_feedback);
+        assert!(config.validate(std::path::Path::new("model.json")).is_ok());
     }
 }

@@ -135,8 +135,9 @@ impl LatentPilotPolicy {
         Ok(())
     }
 
-    /// One decision on the current frame alone (`rgb`: image_size² × 3 bytes): reads z_{t−1} from the cache,
-    /// writes z_t into it, returns the most likely action.
+    /// One decision on the current frame alone (`rgb`: image_size² × 3 bytes): reads z_{t−1} from the cache
+    /// (z_0 at every decision for a model without Pilot feedback), writes z_t into it, returns the most likely
+    /// action.
     pub fn decide(&mut self, rgb: &[u8]) -> LatentPilotResult<DiscreteAction> {
         let tokens = self.tokens.as_ref().ok_or_else(|| {
             LatentPilotError::Input("decision before the episode started (no instruction)".into())
@@ -150,7 +151,12 @@ impl LatentPilotPolicy {
             self.past_actions.clone(),
             &[self.cache.writes()],
         )?;
-        let decision = net.decide(tokens, &visual, self.cache.read(), &past)?;
+        let slot = if net.config().pilot_feedback {
+            self.cache.read()
+        } else {
+            net.placeholder()
+        };
+        let decision = net.decide(tokens, &visual, slot, &past)?;
         self.cache.write(&decision.pilot);
         let index = argmax_rows(&decision.logits)?.first().copied().unwrap_or(0);
         let action = ACTIONS[index as usize % ACTIONS.len()];
@@ -217,6 +223,10 @@ mod tests {
     use crate::rng::Rng;
 
     fn model(seed: u64) -> Arc<LatentPilotModel> {
+        model_with_feedback(seed, true)
+    }
+
+    fn model_with_feedback(seed: u64, pilot_feedback: bool) -> Arc<LatentPilotModel> {
         let config = ModelConfig {
             image_size: 32,
             d_model: 32,
@@ -224,6 +234,7 @@ mod tests {
             max_instruction_tokens: 10,
             step_buckets: 4,
             action_history: 3,
+            pilot_feedback,
             ..ModelConfig::with_vocab(vocabulary(&["go past the sofa and stop by the bed"]))
         };
         let net = LatentPilotNet::new(config, seed).expect("net");
@@ -294,6 +305,42 @@ mod tests {
         assert_eq!(values(policy.cache().read()), values(net.placeholder()));
         policy.decide(&frames[0]).expect("first again");
         assert_eq!(values(policy.cache().read()), z1);
+    }
+
+    #[test]
+    fn without_pilot_feedback_every_decision_reads_the_placeholder() {
+        let model = model_with_feedback(1, false);
+        let net = model.net();
+        let mut policy = LatentPilotPolicy::new(Arc::clone(&model));
+        let frames = frames(2, 4);
+        policy.start("go past the sofa").expect("start");
+        let first = policy.decide(&frames[0]).expect("first");
+        let z1 = values(policy.cache().read());
+        policy.decide(&frames[1]).expect("second");
+        // The second decision by hand with z_0 in the slot, not z1, gives what the policy cached.
+        let tokens = net
+            .tokens_tensor(
+                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
+                1,
+            )
+            .expect("tokens");
+        let visual = net
+            .encode(&net.frames_tensor(&frames[1], 1).expect("f"))
+            .expect("enc");
+        let past = Past::new(
+            net.config(),
+            vec![action_index(first), NO_PREVIOUS_ACTION, NO_PREVIOUS_ACTION],
+            &[1],
+        )
+        .expect("past");
+        let with_z0 = net
+            .decide(&tokens, &visual, net.placeholder(), &past)
+            .expect("decide");
+        let slot = Tensor::from_vec(z1, (1, 32), &candle_core::Device::Cpu).expect("slot");
+        let with_z1 = net.decide(&tokens, &visual, &slot, &past).expect("decide");
+        assert_eq!(values(policy.cache().read()), values(&with_z0.pilot));
+        assert_ne!(values(&with_z1.pilot), values(&with_z0.pilot));
+        assert_eq!(policy.cache().writes(), 2);
     }
 
     #[test]
