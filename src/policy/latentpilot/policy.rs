@@ -252,6 +252,20 @@ mod tests {
         t.flatten_all().and_then(|t| t.to_vec1()).expect("values")
     }
 
+    /// The instruction tokens of "go past the sofa" and the visual tokens of `frame`, as `decide` takes them.
+    fn inputs(net: &LatentPilotNet, frame: &[u8]) -> (Tensor, Tensor) {
+        let tokens = net
+            .tokens_tensor(
+                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
+                1,
+            )
+            .expect("tokens");
+        let visual = net
+            .encode(&net.frames_tensor(frame, 1).expect("f"))
+            .expect("enc");
+        (tokens, visual)
+    }
+
     /// Actions and the Pilot Token after each decision.
     fn roll(policy: &mut LatentPilotPolicy, frames: &[Vec<u8>]) -> Vec<(DiscreteAction, Vec<f32>)> {
         policy
@@ -278,15 +292,7 @@ mod tests {
         let first = policy.decide(&frames[0]).expect("first");
         let z1 = values(policy.cache().read());
         // The second decision by hand, with z1 in the slot, gives the cache's next value.
-        let tokens = net
-            .tokens_tensor(
-                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
-                1,
-            )
-            .expect("tokens");
-        let visual = net
-            .encode(&net.frames_tensor(&frames[1], 1).expect("f"))
-            .expect("enc");
+        let (tokens, visual) = inputs(net, &frames[1]);
         let slot = Tensor::from_vec(z1.clone(), (1, 32), &candle_core::Device::Cpu).expect("slot");
         // The history holds the first action, then "none yet"; one decision was taken.
         let past = Past::new(
@@ -318,15 +324,7 @@ mod tests {
         let z1 = values(policy.cache().read());
         policy.decide(&frames[1]).expect("second");
         // The second decision by hand with z_0 in the slot, not z1, gives what the policy cached.
-        let tokens = net
-            .tokens_tensor(
-                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
-                1,
-            )
-            .expect("tokens");
-        let visual = net
-            .encode(&net.frames_tensor(&frames[1], 1).expect("f"))
-            .expect("enc");
+        let (tokens, visual) = inputs(net, &frames[1]);
         let past = Past::new(
             net.config(),
             vec![action_index(first), NO_PREVIOUS_ACTION, NO_PREVIOUS_ACTION],
@@ -347,15 +345,7 @@ mod tests {
     fn the_decision_index_and_each_remembered_action_reach_the_logits() {
         let model = model(3);
         let net = model.net();
-        let tokens = net
-            .tokens_tensor(
-                &Tokenizer::new(&net.config().vocab, 10).encode("go past the sofa"),
-                1,
-            )
-            .expect("tokens");
-        let visual = net
-            .encode(&net.frames_tensor(&frames(1, 6)[0], 1).expect("f"))
-            .expect("enc");
+        let (tokens, visual) = inputs(net, &frames(1, 6)[0]);
         let logits = |actions: Vec<u32>, steps: usize| {
             let past = Past::new(net.config(), actions, &[steps]).expect("past");
             values(
