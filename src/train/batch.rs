@@ -45,6 +45,15 @@ pub struct Window {
     pub history_dropped: bool,
 }
 
+/// A window and the stream it belongs to (see [`TrainingSet::stream_batches`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StreamWindow {
+    /// Stream index: the window's episode continues in this stream's next window.
+    pub stream: usize,
+    /// The window.
+    pub window: Window,
+}
+
 /// The tensors of one batch.
 #[derive(Debug)]
 pub struct Batch {
@@ -126,6 +135,46 @@ impl TrainingSet {
             rng.shuffle(&mut all);
         }
         all
+    }
+
+    /// The windows of every episode in `streams` streams, for training the slot on the model's own z_{t−1}: the
+    /// episodes (in a seeded random order, or in file order without `rng`) are dealt to the stream with the
+    /// fewest windows so far, each stream runs its episodes' windows in order, and batch i holds the i-th window
+    /// of every stream that has one, in stream order. So a window's predecessor in its episode is in the
+    /// previous batch, at the same stream.
+    pub fn stream_batches(
+        &self,
+        window: usize,
+        streams: usize,
+        rng: Option<&mut Rng>,
+    ) -> Vec<Vec<StreamWindow>> {
+        let windows = self.windows(window, None);
+        let mut by_episode: Vec<Vec<Window>> = vec![Vec::new(); self.data.episodes.len()];
+        for w in windows {
+            by_episode[w.episode].push(w);
+        }
+        let mut order: Vec<usize> = (0..by_episode.len()).collect();
+        if let Some(rng) = rng {
+            rng.shuffle(&mut order);
+        }
+        let mut lanes: Vec<Vec<Window>> = vec![Vec::new(); streams.max(1)];
+        for episode in order {
+            if let Some(lane) = lanes.iter_mut().min_by_key(|lane| lane.len()) {
+                lane.extend_from_slice(&by_episode[episode]);
+            }
+        }
+        let depth = lanes.iter().map(Vec::len).max().unwrap_or(0);
+        (0..depth)
+            .map(|i| {
+                lanes
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(stream, lane)| {
+                        lane.get(i).map(|&window| StreamWindow { stream, window })
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     /// The tensors of `windows`, STOP labels weighted `stop_weight`.
@@ -367,6 +416,49 @@ mod tests {
         assert_eq!(v(&batch.slot_source), [7, 7, 7, 7, 7]);
         assert_eq!(v(&batch.own_frame), [0, 1, 2, 5, 6]);
         assert_eq!(v(&batch.target_frame), [2, 3, 4, 0, 0]);
+    }
+
+    #[test]
+    fn stream_batches_run_each_episode_in_order_on_one_stream() {
+        // Four episodes of 7, 3, 5 and 9 decisions in windows of 3, on 2 streams.
+        let mut data = synthetic(4, 9, 16, 4);
+        for (entry, decisions) in data.episodes.iter_mut().zip([7, 3, 5, 9]) {
+            entry.decisions = decisions;
+        }
+        let (_, tokenizer) = net_for(&data);
+        let set = TrainingSet::new(data, &tokenizer, LabelSource::Expert);
+        let mut rng = Rng::from_seed(3);
+        let batches = set.stream_batches(3, 2, Some(&mut rng));
+        // Every window exactly once.
+        let mut all: Vec<Window> = batches.iter().flatten().map(|w| w.window).collect();
+        all.sort_by_key(|w| (w.episode, w.start));
+        assert_eq!(all, set.windows(3, None));
+        for (i, batch) in batches.iter().enumerate() {
+            // At most one window per stream, in stream order.
+            let streams: Vec<usize> = batch.iter().map(|w| w.stream).collect();
+            assert!(streams.windows(2).all(|p| p[0] < p[1]), "{streams:?}");
+            // A window that does not start its episode follows its predecessor on the same stream.
+            for w in batch.iter().filter(|w| w.window.start > 0) {
+                let before = i
+                    .checked_sub(1)
+                    .and_then(|j| batches[j].iter().find(|p| p.stream == w.stream))
+                    .expect("a predecessor");
+                assert_eq!(before.window.episode, w.window.episode);
+                assert_eq!(before.window.start + before.window.len, w.window.start);
+            }
+        }
+        // Without a generator the episodes are dealt in file order: 0 and 3 on stream 0, 1 and 2 on stream 1.
+        let fixed = set.stream_batches(3, 2, None);
+        let lane = |stream: usize| -> Vec<(usize, usize)> {
+            fixed
+                .iter()
+                .flatten()
+                .filter(|w| w.stream == stream)
+                .map(|w| (w.window.episode, w.window.start))
+                .collect()
+        };
+        assert_eq!(lane(0), [(0, 0), (0, 3), (0, 6), (3, 0), (3, 3), (3, 6)]);
+        assert_eq!(lane(1), [(1, 0), (2, 0), (2, 3)]);
     }
 
     #[test]

@@ -18,6 +18,27 @@ pub enum LabelSource {
     Expert,
 }
 
+/// What the Pilot slot holds in training.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SlotTraining {
+    /// The pooled features of the next frame, v̄_{t+1} (the paper's future privilege; stop-gradient).
+    #[default]
+    Future,
+    /// The model's own z_{t−1}, as at inference: each batch takes the next window of `windows_per_batch`
+    /// streams of whole episodes, a window's decisions run one after another with the gradient passing
+    /// through the slot (truncated back-propagation over `window` decisions), and the last z of a window is
+    /// carried, detached, into the stream's next window. z_t is then trained by the action losses of the
+    /// decisions after it: memory, where the paper's slot input never comes from the model.
+    Recurrent,
+}
+
+impl SlotTraining {
+    fn is_future(&self) -> bool {
+        *self == SlotTraining::Future
+    }
+}
+
 /// The network's shape (the vocabulary comes from the training data, the image size from its frames).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -164,6 +185,10 @@ pub struct TrainConfig {
     /// previous action) reads "none yet" (default 0). Validation never drops it.
     #[serde(default)]
     pub history_dropout: f64,
+    /// What the Pilot slot holds in training (default `future`; see [`SlotTraining`]). Left out of the
+    /// run's configuration hash at its default, so runs written before the key existed still resume.
+    #[serde(default, skip_serializing_if = "SlotTraining::is_future")]
+    pub slot: SlotTraining,
     /// Labels of the bootstrap data (default `expert`; identical to `executed` for oracle data).
     #[serde(default = "default_labels")]
     pub labels: LabelSource,
@@ -249,6 +274,13 @@ impl TrainConfig {
                 self.history_dropout
             ));
         }
+        if self.slot == SlotTraining::Recurrent && !self.model.pilot_feedback {
+            return fail(
+                "`slot = \"recurrent\"` trains the slot on the model's own z_{t-1}, which \
+                 `[model] pilot_feedback = false` never reads: drop one of the two"
+                    .into(),
+            );
+        }
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return fail(format!("`lambda` {} must be >= 0", self.lambda));
         }
@@ -267,5 +299,48 @@ impl TrainConfig {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<TrainConfig, TrainError> {
+        let config: TrainConfig = toml::from_str(text).map_err(|e| TrainError::Config {
+            path: "recipe.toml".into(),
+            message: e.to_string(),
+        })?;
+        config.validate(Path::new("recipe.toml"))?;
+        Ok(config)
+    }
+
+    const BASE: &str = "train = [\"data\"]\nout = \"run\"\n";
+
+    #[test]
+    fn the_slot_key_defaults_to_the_future_and_stays_out_of_the_run_hash() {
+        let plain = parse(BASE).expect("recipe");
+        assert_eq!(plain.slot, SlotTraining::Future);
+        // A run started before the key existed hashed this serialisation: it must not change.
+        let json = serde_json::to_string(&plain).expect("json");
+        assert!(!json.contains("slot"), "{json}");
+        let recurrent = parse(&format!("slot = \"recurrent\"\n{BASE}")).expect("recipe");
+        assert_eq!(recurrent.slot, SlotTraining::Recurrent);
+        let json = serde_json::to_string(&recurrent).expect("json");
+        assert!(json.contains("\"slot\":\"recurrent\""), "{json}");
+    }
+
+    #[test]
+    fn a_recurrent_slot_without_pilot_feedback_is_refused() {
+        let text = format!("slot = \"recurrent\"\n{BASE}[model]\npilot_feedback = false\n");
+        let message = parse(&text).expect_err("refused").to_string();
+        assert!(
+            message.contains("recipe.toml") && message.contains("pilot_feedback"),
+            "{message}"
+        );
+        let typo = parse(&format!("slot = \"recurent\"\n{BASE}"))
+            .expect_err("refused")
+            .to_string();
+        assert!(typo.contains("recurrent"), "{typo}");
     }
 }

@@ -5,9 +5,10 @@ use std::time::Instant;
 use candle_core::Tensor;
 
 use super::adamw::AdamW;
-use super::batch::{TrainingSet, Window};
+use super::batch::{StreamWindow, TrainingSet, Window};
+use super::config::SlotTraining;
 use super::error::TrainError;
-use super::loss::losses;
+use super::loss::{losses, recurrent_losses, Losses};
 use crate::policy::latentpilot::LatentPilotNet;
 use crate::rng::Rng;
 
@@ -32,6 +33,8 @@ pub struct FitSettings {
     pub mirror: bool,
     /// Probability that a window's action history beyond the previous action is dropped (see `batch`).
     pub history_dropout: f64,
+    /// What the Pilot slot holds (see [`SlotTraining`]).
+    pub slot: SlotTraining,
 }
 
 /// Where training is, after each step.
@@ -116,21 +119,34 @@ pub fn run_epoch(
         settings.seed ^ 0x7a11_b001,
         settings.stage * 10_000 + epoch as u32,
     );
-    let mut windows = set.windows(settings.window, Some(&mut rng));
+    let mut batches = batches(set, settings, Some(&mut rng));
     if settings.mirror {
-        // Drawn after the shuffle from the same stream, so a run without mirroring keeps its batch order.
-        for w in &mut windows {
-            w.mirrored = rng.chance(0.5);
+        // Drawn after the shuffle from the same stream, so a run without mirroring keeps its batch order. A
+        // recurrent run mirrors whole episodes: its memory crosses windows.
+        let mut episode_coins = Vec::new();
+        for w in batches.iter_mut().flatten() {
+            w.window.mirrored = match settings.slot {
+                SlotTraining::Future => rng.chance(0.5),
+                SlotTraining::Recurrent => {
+                    if episode_coins.is_empty() {
+                        episode_coins = (0..set.data.episodes.len())
+                            .map(|_| rng.chance(0.5))
+                            .collect();
+                    }
+                    episode_coins[w.window.episode]
+                }
+            };
         }
     }
     if settings.history_dropout > 0.0 {
         // Drawn after the shuffle and the mirror coins, so a run without it keeps its batches.
-        for w in &mut windows {
-            w.history_dropped = rng.chance(settings.history_dropout);
+        for w in batches.iter_mut().flatten() {
+            w.window.history_dropped = rng.chance(settings.history_dropout);
         }
     }
-    let batches: Vec<&[Window]> = windows.chunks(settings.windows_per_batch.max(1)).collect();
     let mut tally = Tally::default();
+    let mut carried: Vec<Option<Tensor>> = vec![None; settings.windows_per_batch.max(1)];
+    let count = batches.len();
     for (i, windows) in batches.iter().enumerate() {
         if crate::bridge::interrupt::requested() {
             // The epoch is abandoned: resuming repeats it from the last checkpoint, so the result is unchanged.
@@ -138,8 +154,7 @@ pub fn run_epoch(
                 out: settings.out.clone(),
             });
         }
-        let batch = set.batch(net, windows, settings.stop_weight as f32)?;
-        let l = losses(net, &batch, settings.lambda)?;
+        let l = batch_losses(net, set, settings, windows, &mut carried)?;
         if !(l.action.is_finite() && l.pilot.is_finite()) {
             return Err(TrainError::Diverged {
                 epoch,
@@ -153,13 +168,66 @@ pub fn run_epoch(
         let done = tally.batches as f64;
         report(
             i + 1,
-            batches.len(),
+            count,
             tally.action / done,
             tally.pilot / done,
             started.elapsed().as_secs_f64(),
         );
     }
     Ok(tally.stats(started))
+}
+
+/// The epoch's batches: shuffled windows (`rng`) or in file order, `windows_per_batch` each; for a recurrent
+/// slot, the streams of [`TrainingSet::stream_batches`].
+fn batches(
+    set: &TrainingSet,
+    settings: &FitSettings,
+    rng: Option<&mut Rng>,
+) -> Vec<Vec<StreamWindow>> {
+    let per_batch = settings.windows_per_batch.max(1);
+    match settings.slot {
+        SlotTraining::Future => set
+            .windows(settings.window, rng)
+            .chunks(per_batch)
+            .map(|chunk| {
+                chunk
+                    .iter()
+                    .enumerate()
+                    .map(|(stream, &window)| StreamWindow { stream, window })
+                    .collect()
+            })
+            .collect(),
+        SlotTraining::Recurrent => set.stream_batches(settings.window, per_batch, rng),
+    }
+}
+
+/// The losses of one batch: the privileged slot input, or the model's own z_{t−1} with `carried` (one entry per
+/// stream) read at each window's start and updated to its end.
+fn batch_losses(
+    net: &LatentPilotNet,
+    set: &TrainingSet,
+    settings: &FitSettings,
+    windows: &[StreamWindow],
+    carried: &mut [Option<Tensor>],
+) -> Result<Losses, TrainError> {
+    let plain: Vec<Window> = windows.iter().map(|w| w.window).collect();
+    let batch = set.batch(net, &plain, settings.stop_weight as f32)?;
+    match settings.slot {
+        SlotTraining::Future => Ok(losses(net, &batch, settings.lambda)?),
+        SlotTraining::Recurrent => {
+            let inputs: Vec<Option<Tensor>> = windows
+                .iter()
+                .map(|w| carried.get(w.stream).cloned().flatten())
+                .collect();
+            let out = recurrent_losses(net, &batch, &plain, &inputs, settings.lambda)?;
+            for (w, z) in windows.iter().zip(out.last_pilot) {
+                if let Some(slot) = carried.get_mut(w.stream) {
+                    *slot = Some(z);
+                }
+            }
+            Ok(out.losses)
+        }
+    }
 }
 
 /// Loss and accuracy on `set` without training (validation), in a fixed order.
@@ -169,11 +237,11 @@ pub fn score(
     settings: &FitSettings,
 ) -> Result<EpochStats, TrainError> {
     let started = Instant::now();
-    let windows = set.windows(settings.window, None);
+    let batches = batches(set, settings, None);
     let mut tally = Tally::default();
-    for windows in windows.chunks(settings.windows_per_batch.max(1)) {
-        let batch = set.batch(net, windows, settings.stop_weight as f32)?;
-        tally.add(&losses(net, &batch, settings.lambda)?);
+    let mut carried: Vec<Option<Tensor>> = vec![None; settings.windows_per_batch.max(1)];
+    for windows in &batches {
+        tally.add(&batch_losses(net, set, settings, windows, &mut carried)?);
     }
     Ok(tally.stats(started))
 }
@@ -252,6 +320,7 @@ mod tests {
             stop_weight: 4.0,
             mirror: false,
             history_dropout: 0.0,
+            slot: SlotTraining::Future,
         }
     }
 
@@ -282,6 +351,138 @@ mod tests {
                 "parameter {name} did not change after one AdamW step"
             );
         }
+    }
+
+    fn recurrent() -> FitSettings {
+        FitSettings {
+            slot: SlotTraining::Recurrent,
+            window: 3,
+            windows_per_batch: 2,
+            ..settings()
+        }
+    }
+
+    /// Every decision's logits as an episode-by-episode inference would give them: z_0, then each decision's
+    /// z_t in the next one's slot.
+    fn logits_by_inference(net: &LatentPilotNet, set: &TrainingSet) -> Vec<Vec<f32>> {
+        let mut out = Vec::new();
+        for (episode, entry) in set.data.episodes.iter().enumerate() {
+            let mut z = net.placeholder().clone();
+            for start in 0..entry.decisions {
+                let one = Window {
+                    episode,
+                    start,
+                    len: 1,
+                    mirrored: false,
+                    history_dropped: false,
+                };
+                let batch = set.batch(net, &[one], 4.0).expect("batch");
+                let visual = net.encode(&batch.frames).expect("encode");
+                let own = visual.index_select(&batch.own_frame, 0).expect("own");
+                let d = net
+                    .decide(&batch.tokens, &own, &z, &batch.past)
+                    .expect("decide");
+                out.push(d.logits.flatten_all().and_then(|l| l.to_vec1()).expect("v"));
+                z = d.pilot;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_recurrent_slot_trains_on_the_decisions_inference_makes() {
+        // Windows of 3 on 2 streams: decisions inside a window read the z_t before them through the graph, a
+        // window's first decision reads the z_t carried from the stream's previous batch. Each decision's
+        // logits must be the ones an episode-by-episode inference computes.
+        let (net, set) = setup(4);
+        let fit = recurrent();
+        let mut by_row: Vec<Option<Vec<f32>>> = vec![None; set.rows()];
+        let mut carried: Vec<Option<Tensor>> = vec![None; fit.windows_per_batch];
+        for windows in batches(&set, &fit, None) {
+            let plain: Vec<Window> = windows.iter().map(|w| w.window).collect();
+            let batch = set.batch(&net, &plain, 4.0).expect("batch");
+            let inputs: Vec<Option<Tensor>> =
+                windows.iter().map(|w| carried[w.stream].clone()).collect();
+            let out = recurrent_losses(&net, &batch, &plain, &inputs, 0.0).expect("losses");
+            let mut row = 0;
+            for (w, z) in windows.iter().zip(out.last_pilot) {
+                let first = set.data.episodes[w.window.episode].first_row + w.window.start;
+                for k in 0..w.window.len {
+                    let logits = out.decision.logits.get(row).and_then(|l| l.to_vec1());
+                    by_row[first + k] = Some(logits.expect("logits"));
+                    row += 1;
+                }
+                carried[w.stream] = Some(z);
+            }
+        }
+        let expected = logits_by_inference(&net, &set);
+        for (row, (got, want)) in by_row.iter().zip(&expected).enumerate() {
+            let got = got.as_ref().expect("every decision is trained");
+            let worst = got
+                .iter()
+                .zip(want)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0f32, f32::max);
+            assert!(worst < 1e-4, "row {row}: {got:?} against {want:?}");
+        }
+        // The privileged slot gives other logits: the comparison above can fail.
+        let future = set.batch(&net, &set.windows(3, None), 4.0).expect("batch");
+        let visual = net.encode(&future.frames).expect("encode");
+        let pooled = LatentPilotNet::pool(&visual).expect("pool");
+        let slot = Tensor::cat(&[&pooled, net.placeholder()], 0)
+            .and_then(|s| s.index_select(&future.slot_source, 0))
+            .expect("slot");
+        let own = visual.index_select(&future.own_frame, 0).expect("own");
+        let privileged = net
+            .decide(&future.tokens, &own, &slot, &future.past)
+            .expect("decide");
+        let second = privileged.logits.get(1).and_then(|l| l.to_vec1::<f32>());
+        assert_ne!(second.expect("logits"), expected[1]);
+    }
+
+    #[test]
+    fn a_recurrent_slot_trains_the_pilot_module_without_the_pilot_loss() {
+        // λ = 0: with the privileged slot nothing reaches G_ψ; with the model's own z_{t−1} the later decisions'
+        // action losses do, through the slot.
+        let (net, set) = setup(3);
+        let fit = recurrent();
+        let batches = batches(&set, &fit, None);
+        let plain: Vec<Window> = batches[0].iter().map(|w| w.window).collect();
+        let batch = set.batch(&net, &plain, 4.0).expect("batch");
+        let carried = vec![None; plain.len()];
+        let out = recurrent_losses(&net, &batch, &plain, &carried, 0.0).expect("losses");
+        let grads = out.losses.total.backward().expect("backward");
+        let missing = parameters_without_gradient(&net, &grads).expect("check");
+        assert!(missing.is_empty(), "no gradient reached {missing:?}");
+        let plain_losses = losses(&net, &batch, 0.0).expect("losses");
+        let grads = plain_losses.total.backward().expect("backward");
+        let missing = parameters_without_gradient(&net, &grads).expect("check");
+        assert!(
+            missing.iter().any(|name| name.starts_with("pilot.module")),
+            "{missing:?}"
+        );
+    }
+
+    #[test]
+    fn a_recurrent_epoch_is_deterministic_and_differs_from_the_privileged_one() {
+        let weights = |fit: &FitSettings| {
+            let (net, set) = setup(9);
+            let mut adam = AdamW::new(net.params().vars(), AdamWConfig::default()).expect("adam");
+            run_epoch(&net, &mut adam, &set, fit, 0, &mut |_, _, _, _, _| {}).expect("epoch");
+            let values = snapshot(&net).expect("snapshot");
+            values
+                .into_iter()
+                .map(|(_, t)| t.flatten_all().and_then(|t| t.to_vec1::<f32>()).expect("v"))
+                .collect::<Vec<_>>()
+        };
+        let fit = recurrent();
+        let a = weights(&fit);
+        assert_eq!(a, weights(&fit));
+        let future = FitSettings {
+            slot: SlotTraining::Future,
+            ..recurrent()
+        };
+        assert_ne!(a, weights(&future));
     }
 
     #[test]

@@ -435,6 +435,7 @@ pub fn run(
             stop_weight: config.stop_weight,
             mirror: config.mirror,
             history_dropout: config.history_dropout,
+            slot: config.slot,
         };
         let mut last: Option<EpochStats> = None;
         for epoch in state.epochs_done..epochs {
