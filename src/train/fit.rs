@@ -8,7 +8,7 @@ use super::adamw::AdamW;
 use super::batch::{StreamWindow, TrainingSet, Window};
 use super::config::SlotTraining;
 use super::error::TrainError;
-use super::loss::{losses, recurrent_losses, Losses};
+use super::loss::{losses, recurrent_losses, Losses, Recurrent};
 use crate::policy::latentpilot::LatentPilotNet;
 use crate::rng::Rng;
 
@@ -120,30 +120,7 @@ pub fn run_epoch(
         settings.stage * 10_000 + epoch as u32,
     );
     let mut batches = batches(set, settings, Some(&mut rng));
-    if settings.mirror {
-        // Drawn after the shuffle from the same stream, so a run without mirroring keeps its batch order. A
-        // recurrent run mirrors whole episodes: its memory crosses windows.
-        let mut episode_coins = Vec::new();
-        for w in batches.iter_mut().flatten() {
-            w.window.mirrored = match settings.slot {
-                SlotTraining::Future => rng.chance(0.5),
-                SlotTraining::Recurrent => {
-                    if episode_coins.is_empty() {
-                        episode_coins = (0..set.data.episodes.len())
-                            .map(|_| rng.chance(0.5))
-                            .collect();
-                    }
-                    episode_coins[w.window.episode]
-                }
-            };
-        }
-    }
-    if settings.history_dropout > 0.0 {
-        // Drawn after the shuffle and the mirror coins, so a run without it keeps its batches.
-        for w in batches.iter_mut().flatten() {
-            w.window.history_dropped = rng.chance(settings.history_dropout);
-        }
-    }
+    augment(&mut batches, set, settings, &mut rng);
     let mut tally = Tally::default();
     let mut carried: Vec<Option<Tensor>> = vec![None; settings.windows_per_batch.max(1)];
     let count = batches.len();
@@ -177,6 +154,37 @@ pub fn run_epoch(
     Ok(tally.stats(started))
 }
 
+/// Draws the training augmentations of `batches` from `rng`, after the shuffle (so a run without one keeps its
+/// batch order): the mirror coins, per window, or per episode for a recurrent slot, whose memory crosses
+/// windows; then the history-dropout coins, per window.
+fn augment(
+    batches: &mut [Vec<StreamWindow>],
+    set: &TrainingSet,
+    settings: &FitSettings,
+    rng: &mut Rng,
+) {
+    if settings.mirror {
+        match settings.slot {
+            SlotTraining::Future => {
+                for w in batches.iter_mut().flatten() {
+                    w.window.mirrored = rng.chance(0.5);
+                }
+            }
+            SlotTraining::Recurrent => {
+                let coins: Vec<bool> = set.data.episodes.iter().map(|_| rng.chance(0.5)).collect();
+                for w in batches.iter_mut().flatten() {
+                    w.window.mirrored = coins[w.window.episode];
+                }
+            }
+        }
+    }
+    if settings.history_dropout > 0.0 {
+        for w in batches.iter_mut().flatten() {
+            w.window.history_dropped = rng.chance(settings.history_dropout);
+        }
+    }
+}
+
 /// The epoch's batches: shuffled windows (`rng`) or in file order, `windows_per_batch` each; for a recurrent
 /// slot, the streams of [`TrainingSet::stream_batches`].
 fn batches(
@@ -201,8 +209,7 @@ fn batches(
     }
 }
 
-/// The losses of one batch: the privileged slot input, or the model's own z_{t−1} with `carried` (one entry per
-/// stream) read at each window's start and updated to its end.
+/// The losses of one batch: the privileged slot input, or the model's own z_{t−1} (see [`recurrent_batch`]).
 fn batch_losses(
     net: &LatentPilotNet,
     set: &TrainingSet,
@@ -210,24 +217,40 @@ fn batch_losses(
     windows: &[StreamWindow],
     carried: &mut [Option<Tensor>],
 ) -> Result<Losses, TrainError> {
-    let plain: Vec<Window> = windows.iter().map(|w| w.window).collect();
-    let batch = set.batch(net, &plain, settings.stop_weight as f32)?;
     match settings.slot {
-        SlotTraining::Future => Ok(losses(net, &batch, settings.lambda)?),
+        SlotTraining::Future => {
+            let plain: Vec<Window> = windows.iter().map(|w| w.window).collect();
+            let batch = set.batch(net, &plain, settings.stop_weight as f32)?;
+            Ok(losses(net, &batch, settings.lambda)?)
+        }
         SlotTraining::Recurrent => {
-            let inputs: Vec<Option<Tensor>> = windows
-                .iter()
-                .map(|w| carried.get(w.stream).cloned().flatten())
-                .collect();
-            let out = recurrent_losses(net, &batch, &plain, &inputs, settings.lambda)?;
-            for (w, z) in windows.iter().zip(out.last_pilot) {
-                if let Some(slot) = carried.get_mut(w.stream) {
-                    *slot = Some(z);
-                }
-            }
-            Ok(out.losses)
+            Ok(recurrent_batch(net, set, settings, windows, carried)?.losses)
         }
     }
+}
+
+/// One batch of a recurrent slot: each window's first decision reads `carried` at its stream (one entry per
+/// stream), which is then set to the window's last z_t.
+fn recurrent_batch(
+    net: &LatentPilotNet,
+    set: &TrainingSet,
+    settings: &FitSettings,
+    windows: &[StreamWindow],
+    carried: &mut [Option<Tensor>],
+) -> Result<Recurrent, TrainError> {
+    let plain: Vec<Window> = windows.iter().map(|w| w.window).collect();
+    let batch = set.batch(net, &plain, settings.stop_weight as f32)?;
+    let inputs: Vec<Option<Tensor>> = windows
+        .iter()
+        .map(|w| carried.get(w.stream).cloned().flatten())
+        .collect();
+    let out = recurrent_losses(net, &batch, &plain, &inputs, settings.lambda)?;
+    for (w, z) in windows.iter().zip(&out.last_pilot) {
+        if let Some(slot) = carried.get_mut(w.stream) {
+            *slot = Some(z.clone());
+        }
+    }
+    Ok(out)
 }
 
 /// Loss and accuracy on `set` without training (validation), in a fixed order.
@@ -399,20 +422,15 @@ mod tests {
         let mut by_row: Vec<Option<Vec<f32>>> = vec![None; set.rows()];
         let mut carried: Vec<Option<Tensor>> = vec![None; fit.windows_per_batch];
         for windows in batches(&set, &fit, None) {
-            let plain: Vec<Window> = windows.iter().map(|w| w.window).collect();
-            let batch = set.batch(&net, &plain, 4.0).expect("batch");
-            let inputs: Vec<Option<Tensor>> =
-                windows.iter().map(|w| carried[w.stream].clone()).collect();
-            let out = recurrent_losses(&net, &batch, &plain, &inputs, 0.0).expect("losses");
+            let out = recurrent_batch(&net, &set, &fit, &windows, &mut carried).expect("batch");
             let mut row = 0;
-            for (w, z) in windows.iter().zip(out.last_pilot) {
+            for w in &windows {
                 let first = set.data.episodes[w.window.episode].first_row + w.window.start;
                 for k in 0..w.window.len {
                     let logits = out.decision.logits.get(row).and_then(|l| l.to_vec1());
                     by_row[first + k] = Some(logits.expect("logits"));
                     row += 1;
                 }
-                carried[w.stream] = Some(z);
             }
         }
         let expected = logits_by_inference(&net, &set);
@@ -483,6 +501,33 @@ mod tests {
             ..recurrent()
         };
         assert_ne!(a, weights(&future));
+    }
+
+    #[test]
+    fn a_recurrent_slot_mirrors_whole_episodes() {
+        let (_, set) = setup(2);
+        let fit = FitSettings {
+            mirror: true,
+            ..recurrent()
+        };
+        let mut rng = Rng::from_seed(7);
+        let mut batches = batches(&set, &fit, Some(&mut rng));
+        augment(&mut batches, &set, &fit, &mut rng);
+        let flags = |episode: usize| -> Vec<bool> {
+            batches
+                .iter()
+                .flatten()
+                .filter(|w| w.window.episode == episode)
+                .map(|w| w.window.mirrored)
+                .collect()
+        };
+        for episode in 0..set.data.episodes.len() {
+            let f = flags(episode);
+            assert!(
+                f.len() > 1 && f.iter().all(|&m| m == f[0]),
+                "{episode}: {f:?}"
+            );
+        }
     }
 
     #[test]

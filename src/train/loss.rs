@@ -10,9 +10,7 @@
 //!   input the encoder could shape would let it pass the future's action-relevant content through a channel that
 //!   does not exist at inference.
 
-use candle_core::{Tensor, D};
-
-use candle_core::Device;
+use candle_core::{Device, Tensor, D};
 
 use super::batch::{Batch, Window};
 use crate::policy::latentpilot::{
