@@ -45,9 +45,10 @@ pub struct PolicyArgs {
     #[arg(long, value_name = "PRESET", default_value = "streamvln")]
     pub policy_camera: String,
     /// A trained LatentPilot model (`.safetensors`, its `.json` configuration beside it) for `--policy
-    /// latentpilot`.
+    /// latentpilot`. Repeat it for an ensemble: every model sees the frame, the action of highest mean probability
+    /// is taken.
     #[arg(long, value_name = "FILE")]
-    pub model: Option<std::path::PathBuf>,
+    pub model: Vec<std::path::PathBuf>,
 }
 
 /// The policy, and the servers when it is remote.
@@ -78,11 +79,17 @@ impl PolicyArgs {
                      URL (http://HOST:PORT)"
                 ),
             };
-            let factory = match (kind, &self.model) {
-                (PolicyKind::Latentpilot, Some(model)) => {
-                    let loaded = LatentPilotModel::load(model)
+            let factory = match (kind, self.model.first()) {
+                (PolicyKind::Latentpilot, Some(_)) => {
+                    let members = self
+                        .model
+                        .iter()
+                        .map(|model| LatentPilotModel::load(model).map(Arc::new))
+                        .collect::<Result<Vec<_>, _>>()
                         .map_err(|e| anyhow::anyhow!("--model: {e}"))?;
-                    Some(Arc::new(LatentPilotFactory::new(Arc::new(loaded))) as Arc<dyn PolicyFactory>)
+                    let factory = LatentPilotFactory::ensemble(members)
+                        .map_err(|e| anyhow::anyhow!("--model: {e}"))?;
+                    Some(Arc::new(factory) as Arc<dyn PolicyFactory>)
                 }
                 (PolicyKind::Latentpilot, None) => anyhow::bail!(
                     "--policy latentpilot needs --model FILE (a .safetensors written by `gaitgap train`)"

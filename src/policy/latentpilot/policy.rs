@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use candle_core::Tensor;
+use candle_core::{Tensor, D};
 
 use super::cache::PilotCache;
 use super::error::{LatentPilotError, LatentPilotResult};
@@ -66,17 +66,53 @@ impl LatentPilotModel {
     }
 }
 
-/// Builds a [`LatentPilotPolicy`] per episode.
+/// Builds a [`LatentPilotPolicy`] per episode: one model, or an ensemble of models that see the same frame.
 #[derive(Clone, Debug)]
 pub struct LatentPilotFactory {
-    model: Arc<LatentPilotModel>,
+    members: Vec<Arc<LatentPilotModel>>,
 }
 
 impl LatentPilotFactory {
     /// A factory sharing `model`.
     pub fn new(model: Arc<LatentPilotModel>) -> LatentPilotFactory {
-        LatentPilotFactory { model }
+        LatentPilotFactory {
+            members: vec![model],
+        }
     }
+
+    /// An ensemble of `members` (see [`LatentPilotPolicy::ensemble`]); refused when it is empty or when the
+    /// members were trained on different cameras.
+    pub fn ensemble(members: Vec<Arc<LatentPilotModel>>) -> LatentPilotResult<LatentPilotFactory> {
+        check_members(&members)?;
+        Ok(LatentPilotFactory { members })
+    }
+}
+
+/// Members of an ensemble read one frame per decision, so they must share its size and field of view.
+fn check_members(members: &[Arc<LatentPilotModel>]) -> LatentPilotResult<()> {
+    let first = members
+        .first()
+        .ok_or_else(|| LatentPilotError::Input("an ensemble needs at least one model".into()))?;
+    for member in &members[1..] {
+        let (a, b) = (first.camera(), member.camera());
+        if (a.width, a.hfov_deg) != (b.width, b.hfov_deg) {
+            return Err(LatentPilotError::Config {
+                path: member.path.clone(),
+                message: format!(
+                    "trained on a {}x{} camera at {}°, but {} on {}x{} at {}°: the members of an ensemble \
+                     see one frame, so train them with the same image size and field of view",
+                    b.width,
+                    b.height,
+                    b.hfov_deg,
+                    first.path.display(),
+                    a.width,
+                    a.height,
+                    a.hfov_deg
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 impl PolicyFactory for LatentPilotFactory {
@@ -85,40 +121,57 @@ impl PolicyFactory for LatentPilotFactory {
     }
 
     fn identity(&self) -> serde_json::Value {
-        serde_json::json!({
-            "model": self.model.path.to_string_lossy(),
-            "sha256": self.model.sha256,
-        })
+        let identity = |model: &LatentPilotModel| {
+            serde_json::json!({
+                "model": model.path.to_string_lossy(),
+                "sha256": model.sha256,
+            })
+        };
+        match self.members.as_slice() {
+            [only] => identity(only),
+            members => serde_json::json!({
+                "ensemble": members.iter().map(|m| identity(m)).collect::<Vec<_>>(),
+            }),
+        }
     }
 
     fn build(&self, _planner: &GridPlanner, _seed: u64) -> Result<Box<dyn Policy>, PolicyError> {
-        Ok(Box::new(LatentPilotPolicy::new(Arc::clone(&self.model))))
+        LatentPilotPolicy::ensemble(self.members.clone())
+            .map(|policy| Box::new(policy) as Box<dyn Policy>)
+            .map_err(failed)
     }
 }
 
-/// One episode's LatentPilot: the instruction's tokens and the PilotCache.
+/// One episode's LatentPilot: per model, the instruction's tokens and the PilotCache.
+///
+/// An ensemble runs every member on the decision's frame, each with its own PilotCache, and takes the action of
+/// highest mean probability; every member then remembers that action as its previous one. One member decides by
+/// its own logits, as a single model always has.
 #[derive(Debug)]
 pub struct LatentPilotPolicy {
+    /// The first model (the only one unless this is an ensemble).
+    lead: Member,
+    /// The other members of an ensemble.
+    rest: Vec<Member>,
+    sensors: SensorRequest,
+}
+
+/// One model's state within an episode.
+#[derive(Debug)]
+struct Member {
     model: Arc<LatentPilotModel>,
     tokenizer: Tokenizer,
-    sensors: SensorRequest,
     cache: PilotCache,
     tokens: Option<Tensor>,
     /// Executed actions of the episode, most recent first (`past_actions` of them, "none yet" before its start).
     past_actions: Vec<u32>,
 }
 
-impl LatentPilotPolicy {
-    /// A policy on `model`; call [`Policy::reset`] before the first decision.
-    pub fn new(model: Arc<LatentPilotModel>) -> LatentPilotPolicy {
+impl Member {
+    fn new(model: Arc<LatentPilotModel>) -> Member {
         let config = model.net.config();
-        LatentPilotPolicy {
+        Member {
             tokenizer: Tokenizer::new(&config.vocab, config.max_instruction_tokens),
-            sensors: SensorRequest {
-                camera: model.camera(),
-                rgb: true,
-                depth: false,
-            },
             cache: PilotCache::new(model.net.placeholder().clone()),
             tokens: None,
             past_actions: vec![NO_PREVIOUS_ACTION; config.past_actions()],
@@ -126,8 +179,7 @@ impl LatentPilotPolicy {
         }
     }
 
-    /// Starts an episode with `instruction`: z back to z_0.
-    pub fn start(&mut self, instruction: &str) -> LatentPilotResult<()> {
+    fn start(&mut self, instruction: &str) -> LatentPilotResult<()> {
         let ids = self.tokenizer.encode(instruction);
         self.tokens = Some(self.model.net.tokens_tensor(&ids, 1)?);
         self.cache.reset();
@@ -135,10 +187,9 @@ impl LatentPilotPolicy {
         Ok(())
     }
 
-    /// One decision on the current frame alone (`rgb`: image_size² × 3 bytes): reads z_{t−1} from the cache
-    /// (z_0 at every decision for a model without Pilot feedback), writes z_t into it, returns the most likely
-    /// action.
-    pub fn decide(&mut self, rgb: &[u8]) -> LatentPilotResult<DiscreteAction> {
+    /// The action logits of one decision on `rgb`; reads z_{t−1} from the cache (z_0 at every decision for a
+    /// model without Pilot feedback) and writes z_t into it.
+    fn logits(&mut self, rgb: &[u8]) -> LatentPilotResult<Tensor> {
         let tokens = self.tokens.as_ref().ok_or_else(|| {
             LatentPilotError::Input("decision before the episode started (no instruction)".into())
         })?;
@@ -158,24 +209,93 @@ impl LatentPilotPolicy {
         };
         let decision = net.decide(tokens, &visual, slot, &past)?;
         self.cache.write(&decision.pilot);
-        let index = argmax_rows(&decision.logits)?.first().copied().unwrap_or(0);
+        Ok(decision.logits)
+    }
+
+    /// Remembers `action` as the one executed at the last decision.
+    fn remember(&mut self, action: u32, replaces_last: bool) {
+        if !replaces_last {
+            self.past_actions.rotate_right(1);
+        }
+        if let Some(last) = self.past_actions.first_mut() {
+            *last = action;
+        }
+    }
+}
+
+impl LatentPilotPolicy {
+    /// A policy on `model`; call [`Policy::reset`] before the first decision.
+    pub fn new(model: Arc<LatentPilotModel>) -> LatentPilotPolicy {
+        let camera = model.camera();
+        LatentPilotPolicy {
+            lead: Member::new(model),
+            rest: Vec::new(),
+            sensors: SensorRequest {
+                camera,
+                rgb: true,
+                depth: false,
+            },
+        }
+    }
+
+    /// A policy on an ensemble of `models` that see the same camera; refused when there is none or the cameras
+    /// differ.
+    pub fn ensemble(models: Vec<Arc<LatentPilotModel>>) -> LatentPilotResult<LatentPilotPolicy> {
+        check_members(&models)?;
+        let mut models = models.into_iter();
+        let lead = models.next().ok_or_else(|| {
+            LatentPilotError::Input("an ensemble needs at least one model".into())
+        })?;
+        let mut policy = LatentPilotPolicy::new(lead);
+        policy.rest = models.map(Member::new).collect();
+        Ok(policy)
+    }
+
+    fn members_mut(&mut self) -> impl Iterator<Item = &mut Member> {
+        std::iter::once(&mut self.lead).chain(self.rest.iter_mut())
+    }
+
+    /// Starts an episode with `instruction`: z back to z_0.
+    pub fn start(&mut self, instruction: &str) -> LatentPilotResult<()> {
+        self.members_mut().try_for_each(|m| m.start(instruction))
+    }
+
+    /// One decision on the current frame alone (`rgb`: image_size² × 3 bytes): each member reads z_{t−1} from its
+    /// cache and writes z_t into it; returns the most likely action (of the mean probability for an ensemble).
+    pub fn decide(&mut self, rgb: &[u8]) -> LatentPilotResult<DiscreteAction> {
+        let lead = self.lead.logits(rgb)?;
+        let scores = if self.rest.is_empty() {
+            lead
+        } else {
+            // Probabilities, not logits: members' logits have their own scales.
+            let mut sum = candle_nn::ops::softmax(&lead, D::Minus1)?;
+            for member in &mut self.rest {
+                sum = (sum + candle_nn::ops::softmax(&member.logits(rgb)?, D::Minus1)?)?;
+            }
+            sum
+        };
+        let index = argmax_rows(&scores)?.first().copied().unwrap_or(0);
         let action = ACTIONS[index as usize % ACTIONS.len()];
-        self.past_actions.rotate_right(1);
-        self.past_actions[0] = action_index(action);
+        self.members_mut()
+            .for_each(|m| m.remember(action_index(action), false));
         Ok(action)
     }
 
     /// Tells the policy that `action` was executed instead of its own choice (an expert takeover), so its next
     /// decision reads the action that really happened.
     pub fn executed(&mut self, action: DiscreteAction) {
-        if let Some(last) = self.past_actions.first_mut() {
-            *last = action_index(action);
-        }
+        self.members_mut()
+            .for_each(|m| m.remember(action_index(action), true));
     }
 
-    /// The PilotCache (z_t after the last decision).
+    /// The PilotCache (z_t after the last decision) of the first model.
     pub fn cache(&self) -> &PilotCache {
-        &self.cache
+        &self.lead.cache
+    }
+
+    /// The models' count: 1, or the members of an ensemble.
+    pub fn members(&self) -> usize {
+        1 + self.rest.len()
     }
 }
 
@@ -198,7 +318,7 @@ impl Policy for LatentPilotPolicy {
                 "no camera frame in the observation".into(),
             ))
         })?;
-        let side = self.model.net.config().image_size;
+        let side = self.sensors.camera.width;
         if frame.intrinsics.width != side || frame.intrinsics.height != side {
             return Err(failed(LatentPilotError::Input(format!(
                 "the frame is {}x{}, the model reads {side}x{side}",
@@ -427,6 +547,103 @@ mod tests {
             "{message}"
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    fn argmax(values: &[f32]) -> usize {
+        (0..values.len())
+            .max_by(|&i, &j| values[i].total_cmp(&values[j]))
+            .unwrap_or(0)
+    }
+
+    fn probabilities(logits: &Tensor) -> Vec<f32> {
+        values(&candle_nn::ops::softmax(logits, D::Minus1).expect("softmax"))
+    }
+
+    #[test]
+    fn an_ensemble_takes_the_action_of_highest_mean_probability_and_each_member_keeps_its_own_cache(
+    ) {
+        let models = vec![model(11), model(12), model(12)];
+        let mut ensemble = LatentPilotPolicy::ensemble(models.clone()).expect("ensemble");
+        assert_eq!(ensemble.members(), 3);
+        // The same three models by hand: mean of their probabilities, each told the action taken.
+        let mut by_hand: Vec<Member> = models.into_iter().map(Member::new).collect();
+        let instruction = "go past the sofa and stop by the bed";
+        ensemble.start(instruction).expect("start");
+        by_hand
+            .iter_mut()
+            .for_each(|m| m.start(instruction).expect("start"));
+        let mut lead_alone_differs = 0;
+        for frame in frames(24, 8) {
+            let per_member: Vec<Vec<f32>> = by_hand
+                .iter_mut()
+                .map(|m| probabilities(&m.logits(&frame).expect("logits")))
+                .collect();
+            let mean: Vec<f32> = (0..ACTIONS.len())
+                .map(|a| per_member.iter().map(|p| p[a]).sum::<f32>() / 3.0)
+                .collect();
+            let expected = ACTIONS[argmax(&mean)];
+            lead_alone_differs += usize::from(ACTIONS[argmax(&per_member[0])] != expected);
+            by_hand
+                .iter_mut()
+                .for_each(|m| m.remember(action_index(expected), false));
+            assert_eq!(ensemble.decide(&frame).expect("decide"), expected);
+            assert_eq!(
+                values(ensemble.cache().read()),
+                values(by_hand[0].cache.read())
+            );
+            assert_eq!(
+                values(ensemble.rest[1].cache.read()),
+                values(by_hand[2].cache.read())
+            );
+        }
+        assert!(
+            lead_alone_differs > 0,
+            "the first model alone agreed with the ensemble at every decision (the test would prove nothing)"
+        );
+        // A takeover reaches every member's memory of the last action.
+        ensemble.executed(DiscreteAction::TurnLeft);
+        assert!(ensemble
+            .members_mut()
+            .all(|m| m.past_actions[0] == action_index(DiscreteAction::TurnLeft)));
+    }
+
+    #[test]
+    fn an_ensemble_of_one_model_is_that_model() {
+        let model = model(14);
+        let frames = frames(6, 9);
+        let alone = roll(&mut LatentPilotPolicy::new(Arc::clone(&model)), &frames);
+        let one = LatentPilotPolicy::ensemble(vec![Arc::clone(&model)]).expect("ensemble");
+        assert_eq!(roll(&mut { one }, &frames), alone);
+        let factory = LatentPilotFactory::ensemble(vec![Arc::clone(&model)]).expect("factory");
+        assert_eq!(
+            factory.identity(),
+            LatentPilotFactory::new(model).identity()
+        );
+    }
+
+    #[test]
+    fn an_ensemble_of_models_that_see_different_cameras_is_refused_with_the_file() {
+        let small = {
+            let config = ModelConfig {
+                image_size: 16,
+                d_model: 32,
+                conv_channels: [8, 8, 16],
+                max_instruction_tokens: 10,
+                ..ModelConfig::with_vocab(vocabulary(&["stop"]))
+            };
+            let net = LatentPilotNet::new(config, 1).expect("net");
+            Arc::new(LatentPilotModel::from_net(net, "small.safetensors"))
+        };
+        let message = LatentPilotFactory::ensemble(vec![model(1), small])
+            .expect_err("cameras differ")
+            .to_string();
+        assert!(
+            message.contains("small.safetensors")
+                && message.contains("16x16")
+                && message.contains("32x32"),
+            "{message}"
+        );
+        assert!(LatentPilotFactory::ensemble(Vec::new()).is_err());
     }
 
     #[test]
