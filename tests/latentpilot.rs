@@ -173,6 +173,40 @@ fn recorded_decisions_match_the_oracle_run_and_a_smoke_model_trains_and_drives()
     );
     let identity = std::fs::read_to_string(out.join("campaign.json")).expect("campaign.json");
     assert!(identity.contains("sha256"), "{identity}");
+
+    // `--model` twice is an ensemble; two copies of one model agree on every decision, so the episode is the same.
+    let twice = dir.join("eval-twice");
+    let mut args = vec![
+        "eval",
+        "--robot",
+        "h1",
+        "--exec",
+        "flash",
+        "--policy",
+        "latentpilot",
+        "--episodes",
+        episodes_file.to_str().expect("utf-8"),
+        "--limit",
+        "1",
+        "--max-actions",
+        "60",
+        "--workers",
+        "1",
+        "--out",
+        twice.to_str().expect("utf-8"),
+    ];
+    args.extend(["--model", model.to_str().expect("utf-8")].repeat(2));
+    let output = gaitgap(&args);
+    assert!(output.status.success(), "{}", text(&output));
+    let identity = std::fs::read_to_string(twice.join("campaign.json")).expect("campaign.json");
+    assert!(identity.contains("ensemble"), "{identity}");
+    let actions = |dir: &Path| -> Vec<String> {
+        common::job_records(dir)
+            .iter()
+            .map(|r| format!("{} {:?}", r.episode.actions, r.episode.agent_path))
+            .collect()
+    };
+    assert_eq!(actions(&twice), actions(&out));
 }
 
 #[test]
