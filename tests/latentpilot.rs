@@ -259,6 +259,97 @@ fn bad_model_arguments_are_refused_with_what_to_do() {
 }
 
 #[test]
+fn a_depth_model_is_recorded_trained_and_driven_end_to_end() {
+    // The RGB-only smoke data cannot train a model that reads depth: refused, naming the folder and the fix.
+    let refused = scratch("depth-refused");
+    let recipe = write_recipe_full(&refused, 1, false, "", "depth = true\n", "");
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(!output.status.success());
+    assert!(
+        text(&output).contains("collect --depth")
+            && text(&output).contains(&*dataset().to_string_lossy()),
+        "{}",
+        text(&output)
+    );
+
+    let dir = scratch("depth");
+    let data = dir.join("data");
+    let episodes = common::demo_episodes();
+    let output = gaitgap(&[
+        "dataset",
+        "collect",
+        "--episodes",
+        episodes.to_str().expect("utf-8"),
+        "--out",
+        data.to_str().expect("utf-8"),
+        "--limit",
+        "1",
+        "--image-size",
+        "32",
+        "--workers",
+        "1",
+        "--depth",
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let index = std::fs::read_to_string(data.join("dataset.json")).expect("index");
+    assert!(index.contains("\"depth\": true"), "{index}");
+    let recipe = format!(
+        "seed = 5\ntrain = [\"{}\"]\nout = \"run\"\nepochs = 1\nwindows_per_batch = 4\nwindow = 8\n\
+         [model]\nd_model = 32\nlayers = 1\nheads = 4\nconv_channels = [8, 16, 16]\nmax_instruction_tokens = 24\n\
+         depth = true\n",
+        data.display()
+    );
+    std::fs::write(dir.join("recipe.toml"), recipe).expect("recipe");
+    let output = gaitgap(&[
+        "train",
+        "--config",
+        dir.join("recipe.toml").to_str().expect("utf-8"),
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let model = dir.join("run").join("model.safetensors");
+    let config = std::fs::read_to_string(dir.join("run").join("model.json")).expect("model.json");
+    assert!(config.contains("\"depth\": true"), "{config}");
+    // Driven in flash: the policy asks for depth, and the live frames' depth reaches it.
+    let out = dir.join("eval");
+    let output = gaitgap(&[
+        "eval",
+        "--robot",
+        "h1",
+        "--exec",
+        "flash",
+        "--policy",
+        "latentpilot",
+        "--model",
+        model.to_str().expect("utf-8"),
+        "--episodes",
+        episodes.to_str().expect("utf-8"),
+        "--limit",
+        "1",
+        "--max-actions",
+        "30",
+        "--workers",
+        "1",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(output.status.success(), "{}", text(&output));
+    let records = common::job_records(&out);
+    assert!(
+        records.len() == 1 && records[0].episode.actions > 0,
+        "the episode did not run: {}",
+        text(&output)
+    );
+    assert!(
+        matches!(
+            records[0].episode.outcome,
+            gaitgap::campaign::EpisodeOutcome::Ran(_)
+        ),
+        "{:?}",
+        records[0].episode.outcome
+    );
+}
+
+#[test]
 fn a_training_interrupted_by_sigint_resumes_to_bit_identical_weights() {
     let straight = scratch("straight");
     let recipe = write_recipe_with_memory(&straight, 3);

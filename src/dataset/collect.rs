@@ -35,6 +35,9 @@ pub struct CollectConfig {
     pub image_size: u32,
     /// Horizontal field of view [deg] (default 90).
     pub hfov_deg: f64,
+    /// Record each frame's depth too, as depth codes (default false; a rollout records it when its model reads
+    /// depth).
+    pub depth: bool,
     /// Who drives (default the oracle).
     pub driver: Driver,
     /// Only the first N episodes (default all).
@@ -59,6 +62,7 @@ impl CollectConfig {
             exec: ExecutionMode::Flash,
             image_size: 64,
             hfov_deg: 90.0,
+            depth: false,
             driver: Driver::Oracle,
             limit: None,
             workers: 1,
@@ -160,6 +164,11 @@ pub fn collect(
     };
     if let Driver::Takeover { model, .. } = &config.driver {
         let seen = model.camera();
+        if model.net().config().depth && !config.depth {
+            return Err(DatasetError::Collect(
+                "the rolled-out model reads depth; record its rollouts with depth".into(),
+            ));
+        }
         if (seen.width, seen.hfov_deg) != (config.image_size, config.hfov_deg) {
             return Err(DatasetError::Collect(format!(
                 "the rolled-out model sees {} px at {}°; record its rollouts with the same camera, not {} px at {}°",
@@ -182,6 +191,7 @@ pub fn collect(
             Driver::Takeover { .. } => "latentpilot+takeover".into(),
         },
         decisions: 0,
+        depth: config.depth,
         pilot_width: match &config.driver {
             Driver::Oracle => 0,
             Driver::Takeover { model, .. } => model.net().config().d_model,
@@ -191,7 +201,12 @@ pub fn collect(
     // Refuses an existing dataset before anything runs.
     let mut writer = DatasetWriter::create(&config.out, index)?;
     let sink: Sink = Arc::new(Mutex::new(BTreeMap::new()));
-    let factory = RecordingFactory::new(config.driver.clone(), camera, Arc::clone(&sink));
+    let factory = RecordingFactory::new(
+        config.driver.clone(),
+        camera,
+        config.depth,
+        Arc::clone(&sink),
+    );
     let eval_config = EvalConfig {
         policy: PolicyKind::Oracle,
         factory: Some(Arc::new(factory)),

@@ -11,7 +11,7 @@ use super::record::DecisionRecord;
 use crate::control::DiscreteAction;
 use crate::math::distance_to_segment;
 use crate::nav::GridPlanner;
-use crate::policy::latentpilot::{action_index, LatentPilotModel, LatentPilotPolicy};
+use crate::policy::latentpilot::{action_index, depth_codes, LatentPilotModel, LatentPilotPolicy};
 use crate::policy::{
     EpisodeContext, Observation, OracleConfig, OraclePolicy, Policy, PolicyError, PolicyFactory,
     SensorRequest,
@@ -54,14 +54,14 @@ pub struct RecordingFactory {
 }
 
 impl RecordingFactory {
-    /// Records frames from `camera` while `driver` drives, into `sink`.
-    pub fn new(driver: Driver, camera: CameraConfig, sink: Sink) -> RecordingFactory {
+    /// Records frames from `camera` (with their depth codes when `depth`) while `driver` drives, into `sink`.
+    pub fn new(driver: Driver, camera: CameraConfig, depth: bool, sink: Sink) -> RecordingFactory {
         RecordingFactory {
             driver,
             sensors: SensorRequest {
                 camera,
                 rgb: true,
-                depth: false,
+                depth,
             },
             sink,
         }
@@ -207,6 +207,11 @@ impl Policy for RecordingPolicy {
             executed: action_index(executed) as u8,
             expert_drove,
             rgb: frame.rgb.clone(),
+            depth: if self.sensors.depth {
+                depth_codes(&frame.depth_m)
+            } else {
+                Vec::new()
+            },
             pilot,
         };
         self.sink

@@ -18,6 +18,9 @@ pub struct DecisionRecord {
     pub expert_drove: bool,
     /// The frame, image_size² × 3 bytes, row-major, top row first.
     pub rgb: Vec<u8>,
+    /// The frame's depth codes (`policy::latentpilot::depth_code`), image_size² bytes; empty when the dataset
+    /// records no depth.
+    pub depth: Vec<u8>,
     /// The learned policy's Pilot Token z_t after this decision (rollouts only; empty in imitation data).
     pub pilot: Vec<f32>,
 }

@@ -2,7 +2,8 @@
 //! (the decisions, column by column), readable by any safetensors reader (`safetensors.numpy.load_file`).
 //!
 //! A shard's tensors, N decisions each: `rgb` u8 [N, S, S, 3], `step` u32 [N], `pose` f32 [N, 3] (x, y,
-//! heading), `expert` u8 [N], `executed` u8 [N], `expert_drove` u8 [N] (0/1), and for rollouts `pilot` f32 [N, d].
+//! heading), `expert` u8 [N], `executed` u8 [N], `expert_drove` u8 [N] (0/1), for rollouts `pilot` f32 [N, d], and
+//! when recorded with depth `depth` u8 [N, S, S] (depth codes: 4 cm steps, 255 at 10.2 m and beyond).
 //! `dataset.json` is written last, atomically: a folder without it is an unfinished recording.
 
 use std::collections::HashMap;
@@ -39,6 +40,10 @@ pub struct DatasetIndex {
     pub driver: String,
     /// Total decisions.
     pub decisions: usize,
+    /// Frames carry depth codes (a `depth` tensor per shard). Written only when true, so older datasets read
+    /// false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub depth: bool,
     /// Width of the recorded Pilot Tokens (0: none recorded).
     pub pilot_width: usize,
     /// Recorded episodes, in episode-file order.
@@ -93,6 +98,14 @@ impl DatasetWriter {
                 bad.rgb.len()
             )));
         }
+        let depth_len = if self.index.depth { side * side } else { 0 };
+        if let Some(bad) = decisions.iter().find(|d| d.depth.len() != depth_len) {
+            return Err(DatasetError::Collect(format!(
+                "episode {}: {} depth codes, expected {depth_len}",
+                entry.episode_id,
+                bad.depth.len()
+            )));
+        }
         if let Some(bad) = decisions
             .iter()
             .find(|d| d.pilot.len() != self.index.pilot_width)
@@ -127,6 +140,7 @@ impl DatasetWriter {
             &rows,
             self.index.image_size as usize,
             self.index.pilot_width,
+            self.index.depth,
         )?;
         self.shard_number += 1;
         Ok(())
@@ -164,6 +178,7 @@ fn write_shard(
     rows: &[DecisionRecord],
     side: usize,
     pilot_width: usize,
+    depth: bool,
 ) -> Result<(), DatasetError> {
     let n = rows.len();
     let err = tensor_error(path);
@@ -192,6 +207,13 @@ fn write_shard(
         ),
     ] {
         tensors.insert(name.into(), Tensor::from_vec(column, n, cpu).map_err(&err)?);
+    }
+    if depth {
+        let codes: Vec<u8> = rows.iter().flat_map(|r| r.depth.iter().copied()).collect();
+        tensors.insert(
+            "depth".into(),
+            Tensor::from_vec(codes, (n, side, side), cpu).map_err(&err)?,
+        );
     }
     if pilot_width > 0 {
         let pilot: Vec<f32> = rows.iter().flat_map(|r| r.pilot.iter().copied()).collect();
@@ -223,6 +245,10 @@ pub struct Dataset {
     pub episodes: Vec<EpisodeEntry>,
     /// Frames, image_size² × 3 bytes per row.
     pub rgb: Vec<u8>,
+    /// Whether the frames carry depth.
+    pub has_depth: bool,
+    /// Depth codes, image_size² bytes per row (empty without depth).
+    pub depth: Vec<u8>,
     /// Decision number per row.
     pub step: Vec<u32>,
     /// Pose per row.
@@ -274,6 +300,7 @@ impl Dataset {
             image_size: index.image_size,
             hfov_deg: index.hfov_deg,
             pilot_width: index.pilot_width,
+            has_depth: index.depth,
             ..Dataset::default()
         };
         let mut shard_start: HashMap<String, usize> = HashMap::new();
@@ -339,6 +366,16 @@ impl Dataset {
                 message: format!("columns of unequal length or frames not {side}x{side}x3"),
             });
         }
+        if self.has_depth {
+            let depth = flat_u8("depth")?;
+            if depth.len() != n * side * side {
+                return Err(DatasetError::Invalid {
+                    path: path.to_path_buf(),
+                    message: format!("`depth` does not hold one {side}x{side} image per decision"),
+                });
+            }
+            self.depth.extend(depth);
+        }
         if self.pilot_width > 0 {
             let pilot = get("pilot")?
                 .flatten_all()
@@ -381,6 +418,12 @@ impl Dataset {
         &self.rgb[row * size..(row + 1) * size]
     }
 
+    /// The depth codes of `row` (empty without depth).
+    pub fn frame_depth(&self, row: usize) -> &[u8] {
+        let size = (self.image_size as usize).pow(2);
+        self.depth.get(row * size..(row + 1) * size).unwrap_or(&[])
+    }
+
     /// `self` followed by `other` (PilotLoop's aggregated buffer); Pilot Tokens are dropped unless both have
     /// them at the same width.
     pub fn append(&mut self, other: &Dataset) -> Result<(), DatasetError> {
@@ -394,6 +437,11 @@ impl Dataset {
                 other.image_size, self.image_size
             )));
         }
+        if other.has_depth != self.has_depth {
+            return Err(DatasetError::Collect(
+                "cannot aggregate frames with depth and frames without it".into(),
+            ));
+        }
         let offset = self.rows();
         self.episodes
             .extend(other.episodes.iter().map(|e| EpisodeEntry {
@@ -401,6 +449,7 @@ impl Dataset {
                 ..e.clone()
             }));
         self.rgb.extend_from_slice(&other.rgb);
+        self.depth.extend_from_slice(&other.depth);
         self.step.extend_from_slice(&other.step);
         self.pose.extend_from_slice(&other.pose);
         self.expert.extend_from_slice(&other.expert);
@@ -451,4 +500,117 @@ pub fn synthetic(episodes: usize, decisions: usize, image_size: u32, seed: u64) 
         }
     }
     data
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn index(depth: bool) -> DatasetIndex {
+        DatasetIndex {
+            format: FORMAT.into(),
+            image_size: 16,
+            hfov_deg: 90.0,
+            robot: "h1".into(),
+            exec: "flash".into(),
+            episodes_file: "episodes.json.gz".into(),
+            driver: "oracle".into(),
+            decisions: 0,
+            depth,
+            pilot_width: 0,
+            episodes: Vec::new(),
+        }
+    }
+
+    fn decisions(count: usize, depth: bool) -> Vec<DecisionRecord> {
+        (0..count)
+            .map(|t| DecisionRecord {
+                step: t as u32,
+                pose: [t as f32, 1.0, 0.5],
+                expert: (t % 4) as u8,
+                executed: ((t + 1) % 4) as u8,
+                expert_drove: t % 2 == 0,
+                rgb: (0..16 * 16 * 3).map(|i| (i + t) as u8).collect(),
+                depth: if depth {
+                    (0..16 * 16).map(|i| (i * 7 + t) as u8).collect()
+                } else {
+                    Vec::new()
+                },
+                pilot: Vec::new(),
+            })
+            .collect()
+    }
+
+    fn entry(id: &str) -> EpisodeEntry {
+        EpisodeEntry {
+            episode_id: id.into(),
+            scene_id: "house_0".into(),
+            instruction: "stop".into(),
+            shard: String::new(),
+            first_row: 0,
+            decisions: 0,
+            success: true,
+        }
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("gaitgap-shard-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
+    #[test]
+    fn frames_and_their_depth_codes_read_back_as_written() {
+        let dir = scratch("depth");
+        let mut writer = DatasetWriter::create(&dir, index(true)).expect("create");
+        let written = [decisions(3, true), decisions(2, true)];
+        for (i, episode) in written.iter().enumerate() {
+            writer
+                .add_episode(entry(&i.to_string()), episode.clone())
+                .expect("add");
+        }
+        writer.finish().expect("finish");
+        let data = Dataset::open(&dir).expect("open");
+        assert!(data.has_depth);
+        let rows: Vec<&DecisionRecord> = written.iter().flatten().collect();
+        assert_eq!(data.rows(), rows.len());
+        for (row, record) in rows.iter().enumerate() {
+            assert_eq!(data.frame(row), record.rgb.as_slice());
+            assert_eq!(data.frame_depth(row), record.depth.as_slice());
+            assert_eq!(data.expert[row], record.expert);
+        }
+        // A record of the wrong depth size is refused, with the episode named.
+        let mut writer = DatasetWriter::create(&scratch("depth-bad"), index(true)).expect("create");
+        let message = writer
+            .add_episode(entry("7"), decisions(1, false))
+            .expect_err("no depth")
+            .to_string();
+        assert!(
+            message.contains("episode 7") && message.contains("depth"),
+            "{message}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_dataset_without_depth_keeps_the_earlier_index_and_cannot_be_aggregated_with_one_with_depth(
+    ) {
+        let dir = scratch("plain");
+        let mut writer = DatasetWriter::create(&dir, index(false)).expect("create");
+        writer
+            .add_episode(entry("0"), decisions(2, false))
+            .expect("add");
+        writer.finish().expect("finish");
+        let text = std::fs::read_to_string(dir.join("dataset.json")).expect("index");
+        assert!(!text.contains("depth"), "{text}");
+        let mut plain = Dataset::open(&dir).expect("open");
+        assert!(!plain.has_depth && plain.frame_depth(0).is_empty());
+        let with_depth = Dataset {
+            has_depth: true,
+            ..plain.clone()
+        };
+        let message = plain.append(&with_depth).expect_err("mixed").to_string();
+        assert!(message.contains("depth"), "{message}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -247,20 +247,39 @@ impl TrainingSet {
         let width = self.data.image_size as usize;
         let side = width * width * 3;
         let mut rgb = Vec::with_capacity(frame_rows.len() * side);
+        let reads_depth = net.config().depth;
+        let mut depth = Vec::with_capacity(if reads_depth {
+            frame_rows.len() * width * width
+        } else {
+            0
+        });
         for (&row, &mirrored) in frame_rows.iter().zip(&mirrored_frames) {
             let frame = self.data.frame(row);
+            let codes = if reads_depth {
+                self.data.frame_depth(row)
+            } else {
+                &[]
+            };
             if mirrored {
                 for line in frame.chunks_exact(width * 3) {
                     rgb.extend(line.chunks_exact(3).rev().flatten());
                 }
+                for line in codes.chunks_exact(width) {
+                    depth.extend(line.iter().rev());
+                }
             } else {
                 rgb.extend_from_slice(frame);
+                depth.extend_from_slice(codes);
             }
         }
         let b = own.len();
         let cpu = &Device::Cpu;
         Ok(Batch {
-            frames: net.frames_tensor(&rgb, frame_rows.len())?,
+            frames: net.frames_tensor(
+                &rgb,
+                reads_depth.then_some(depth.as_slice()),
+                frame_rows.len(),
+            )?,
             tokens: net.tokens_tensor(&tokens, b)?,
             own_frame: Tensor::from_vec(own, b, cpu)?,
             slot_source: Tensor::from_vec(slot, b, cpu)?,

@@ -64,6 +64,10 @@ pub struct ModelShape {
     pub action_history: usize,
     /// Carry z_{t−1} in the Pilot slot (default true; false: the slot always holds z_0, see `ModelConfig`).
     pub pilot_feedback: bool,
+    /// The encoder reads each frame's depth as a fourth channel (default false; the training data must be
+    /// recorded with `gaitgap dataset collect --depth`). Left out of the run's configuration hash when false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub depth: bool,
 }
 
 impl Default for ModelShape {
@@ -79,6 +83,7 @@ impl Default for ModelShape {
             step_buckets: 0,
             action_history: 0,
             pilot_feedback: true,
+            depth: false,
         }
     }
 }

@@ -376,6 +376,66 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_depth_model_reads_the_recorded_depth_as_a_fourth_channel_and_trains_every_parameter() {
+        let mut data = synthetic(3, 9, 32, 5);
+        let mut rng = crate::rng::Rng::from_seed(8);
+        data.has_depth = true;
+        data.depth = (0..data.rows() * 32 * 32)
+            .map(|_| rng.below(256) as u8)
+            .collect();
+        let texts: Vec<String> = data
+            .episodes
+            .iter()
+            .map(|e| e.instruction.clone())
+            .collect();
+        let config = ModelConfig {
+            image_size: 32,
+            depth: true,
+            ..small_config(&texts)
+        };
+        let tokenizer = Tokenizer::new(&config.vocab, config.max_instruction_tokens);
+        let net = LatentPilotNet::new(config, 3).expect("net");
+        let set = TrainingSet::new(data, &tokenizer, LabelSource::Expert);
+        let window = set.windows(4, None)[0];
+        let depth_channel = |mirrored: bool| -> Vec<f32> {
+            let w = Window { mirrored, ..window };
+            let batch = set.batch(&net, &[w], 4.0).expect("batch");
+            assert_eq!(batch.frames.dims()[1], 4);
+            batch
+                .frames
+                .get(0)
+                .and_then(|f| f.get(3))
+                .and_then(|c| c.flatten_all())
+                .and_then(|c| c.to_vec1())
+                .expect("channel")
+        };
+        // The window's first frame's fourth channel is its depth codes, scaled as the colours are.
+        let row = set.data.episodes[window.episode].first_row + window.start;
+        let codes = set.data.frame_depth(row);
+        for (got, &code) in depth_channel(false).iter().zip(codes) {
+            assert!((got - (f32::from(code) / 255.0 - 0.5)).abs() < 1e-6);
+        }
+        // Mirrored, each line of depth is reversed with the colours.
+        let mirrored = depth_channel(true);
+        let plain = depth_channel(false);
+        for (m, p) in mirrored.chunks_exact(32).zip(plain.chunks_exact(32)) {
+            assert!(m.iter().eq(p.iter().rev()));
+        }
+        // The encoder's first layer, now of four input channels, gets a gradient like every other parameter.
+        let batch = set.batch(&net, &set.windows(4, None), 4.0).expect("batch");
+        let grads = losses(&net, &batch, 0.1)
+            .and_then(|l| Ok(l.total.backward()?))
+            .expect("backward");
+        let missing = parameters_without_gradient(&net, &grads).expect("check");
+        assert!(missing.is_empty(), "no gradient reached {missing:?}");
+        // Without its depth the batch is refused rather than read as zeros.
+        let mut no_depth = set.data.clone();
+        no_depth.depth.clear();
+        let blind = TrainingSet::new(no_depth, &tokenizer, LabelSource::Expert);
+        assert!(blind.batch(&net, &[window], 4.0).is_err());
+    }
+
     fn recurrent() -> FitSettings {
         FitSettings {
             slot: SlotTraining::Recurrent,

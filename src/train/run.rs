@@ -161,7 +161,7 @@ fn stage_data(
         .as_ref()
         .map_or(LabelSource::Expert, |p| p.labels);
     let mut add = |dir: &Path, source: LabelSource| -> Result<(), TrainError> {
-        let part = Dataset::open(dir)?;
+        let part = open_dataset(dir, config)?;
         labels.extend(match source {
             LabelSource::Expert => part.expert.iter().copied(),
             LabelSource::Executed => part.executed.iter().copied(),
@@ -186,12 +186,26 @@ fn stage_model_path(out: &Path, stage: usize) -> PathBuf {
     out.join(format!("model_stage{stage}.safetensors"))
 }
 
+/// The dataset folder `dir`, refused when the recipe's model reads depth and the folder has none.
+fn open_dataset(dir: &Path, config: &TrainConfig) -> Result<Dataset, TrainError> {
+    let data = Dataset::open(dir)?;
+    if config.model.depth && !data.has_depth {
+        return Err(TrainError::Config {
+            path: dir.to_path_buf(),
+            message: "recorded without depth, and the recipe's model reads it (`depth = true` in [model]): \
+                      record the data again with `gaitgap dataset collect --depth`"
+                .into(),
+        });
+    }
+    Ok(data)
+}
+
 /// The vocabulary and image size from the bootstrap data.
 fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
     let mut texts = Vec::new();
     let mut image: Option<(u32, f64)> = None;
     for dir in &config.train {
-        let data = Dataset::open(dir)?;
+        let data = open_dataset(dir, config)?;
         match image {
             Some((size, _)) if size != data.image_size => {
                 return Err(TrainError::Config {
@@ -204,6 +218,7 @@ fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
             }
             _ => image = Some((data.image_size, data.hfov_deg)),
         }
+
         texts.extend(data.episodes.into_iter().map(|e| e.instruction));
     }
     let (image_size, hfov_deg) = image.unwrap_or((64, 90.0));
@@ -221,6 +236,7 @@ fn model_config(config: &TrainConfig) -> Result<ModelConfig, TrainError> {
         step_buckets: shape.step_buckets,
         action_history: shape.action_history,
         pilot_feedback: shape.pilot_feedback,
+        depth: shape.depth,
         vocab: vocabulary(&texts),
     })
 }
@@ -347,7 +363,7 @@ pub fn run(
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
     let val = match &config.val {
         Some(dir) => Some(TrainingSet::new(
-            Dataset::open(dir)?,
+            open_dataset(dir, config)?,
             &tokenizer,
             LabelSource::Expert,
         )),
@@ -375,6 +391,7 @@ pub fn run(
                     let collect_config = CollectConfig {
                         image_size: camera.width,
                         hfov_deg: camera.hfov_deg,
+                        depth: previous.net().config().depth,
                         scenes: loop_config.scenes.clone(),
                         driver: Driver::Takeover {
                             model: previous,

@@ -33,6 +33,9 @@ pub enum DatasetCommand {
         /// Horizontal field of view [deg].
         #[arg(long, default_value_t = 90.0)]
         hfov: f64,
+        /// Record each frame's depth too (depth codes in 4 cm steps), for a model trained with `depth = true`.
+        #[arg(long)]
+        depth: bool,
         /// Only the first N episodes.
         #[arg(long)]
         limit: Option<usize>,
@@ -51,6 +54,7 @@ pub fn run(command: &DatasetCommand) -> anyhow::Result<()> {
         exec,
         image_size,
         hfov,
+        depth,
         limit,
         workers,
     } = command;
@@ -60,6 +64,7 @@ pub fn run(command: &DatasetCommand) -> anyhow::Result<()> {
         exec: exec.mode(),
         image_size: *image_size,
         hfov_deg: *hfov,
+        depth: *depth,
         limit: *limit,
         workers: crate::eval::workers_arg(*workers)?,
         ..CollectConfig::new(episodes.clone(), out.clone())

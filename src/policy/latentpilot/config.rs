@@ -43,6 +43,11 @@ pub struct ModelConfig {
     /// privileged input in training and no latent memory at inference (z_t is still computed and cached).
     #[serde(default = "default_pilot_feedback")]
     pub pilot_feedback: bool,
+    /// The encoder reads the frame's depth too, as a fourth channel of depth codes (4 cm steps up to 10.2 m,
+    /// [`super::depth_code`]) (default false: RGB only; written only when true, so models without it keep
+    /// their files).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub depth: bool,
     /// Instruction vocabulary: `<pad>`, `<unk>`, then the training episodes' words sorted. A word not in it reads
     /// as `<unk>`.
     pub vocab: Vec<String>,
@@ -68,8 +73,14 @@ impl ModelConfig {
             step_buckets: 0,
             action_history: 0,
             pilot_feedback: true,
+            depth: false,
             vocab,
         }
+    }
+
+    /// Channels of a frame as the encoder reads it: RGB, and depth when [`ModelConfig::depth`].
+    pub fn frame_channels(&self) -> usize {
+        3 + usize::from(self.depth)
     }
 
     /// Visual tokens per frame: the encoder's output grid, (image_size / 16)².

@@ -9,6 +9,7 @@
 
 pub mod cache;
 pub mod config;
+pub mod depth;
 pub mod error;
 pub mod layers;
 pub mod model;
@@ -18,6 +19,7 @@ pub mod tokens;
 
 pub use cache::PilotCache;
 pub use config::ModelConfig;
+pub use depth::{depth_code, depth_codes, DEPTH_STEP_M};
 pub use error::{LatentPilotError, LatentPilotResult};
 pub use model::{action_index, Decision, LatentPilotNet, Past, ACTIONS};
 pub use policy::{LatentPilotFactory, LatentPilotModel, LatentPilotPolicy};

@@ -122,7 +122,7 @@ impl LatentPilotNet {
         let d = config.d_model;
         let [c1, c2, c3] = config.conv_channels;
         let convs = [
-            DownConv::new(&mut params, "encoder.conv0", 3, c1)?,
+            DownConv::new(&mut params, "encoder.conv0", config.frame_channels(), c1)?,
             DownConv::new(&mut params, "encoder.conv1", c1, c2)?,
             DownConv::new(&mut params, "encoder.conv2", c2, c3)?,
             DownConv::new(&mut params, "encoder.conv3", c3, d)?,
@@ -219,8 +219,14 @@ impl LatentPilotNet {
     }
 
     /// Frames as the encoder's input: `rgb` holds `count` frames of image_size² × 3 bytes (row-major, top row
-    /// first) → [count, 3, S, S] in [−0.5, 0.5].
-    pub fn frames_tensor(&self, rgb: &[u8], count: usize) -> LatentPilotResult<Tensor> {
+    /// first), `depth` their depth codes (image_size² bytes a frame, [`super::depth_code`]), read only by a model
+    /// with [`ModelConfig::depth`] → [count, 3 or 4, S, S] in [−0.5, 0.5].
+    pub fn frames_tensor(
+        &self,
+        rgb: &[u8],
+        depth: Option<&[u8]>,
+        count: usize,
+    ) -> LatentPilotResult<Tensor> {
         let side = self.config.image_size as usize;
         let expected = count * side * side * 3;
         if rgb.len() != expected {
@@ -229,11 +235,27 @@ impl LatentPilotNet {
                 rgb.len()
             )));
         }
-        let tensor = Tensor::from_slice(rgb, (count, side, side, 3), &Device::Cpu)?
-            .to_dtype(DType::F32)?
-            .permute((0, 3, 1, 2))?
-            .contiguous()?;
-        Ok(((tensor / 255.0)? - 0.5)?)
+        let unit = |bytes: &[u8], channels: usize| -> LatentPilotResult<Tensor> {
+            let tensor = Tensor::from_slice(bytes, (count, side, side, channels), &Device::Cpu)?
+                .to_dtype(DType::F32)?
+                .permute((0, 3, 1, 2))?;
+            Ok(((tensor / 255.0)? - 0.5)?)
+        };
+        let colour = unit(rgb, 3)?;
+        if !self.config.depth {
+            return Ok(colour.contiguous()?);
+        }
+        let depth = depth.ok_or_else(|| {
+            LatentPilotError::Input("the model reads depth, and the frames came without it".into())
+        })?;
+        if depth.len() != count * side * side {
+            return Err(LatentPilotError::Input(format!(
+                "{} depth codes for {count} frames of {side}x{side}: expected {}",
+                depth.len(),
+                count * side * side
+            )));
+        }
+        Ok(Tensor::cat(&[colour, unit(depth, 1)?], 1)?.contiguous()?)
     }
 
     /// E_φ: frames [B, 3, S, S] → visual tokens [B, N_v, d] (without position embeddings).

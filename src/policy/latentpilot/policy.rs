@@ -6,6 +6,7 @@ use std::sync::Arc;
 use candle_core::{Tensor, D};
 
 use super::cache::PilotCache;
+use super::depth::depth_codes;
 use super::error::{LatentPilotError, LatentPilotResult};
 use super::model::{action_index, argmax_rows, LatentPilotNet, Past, ACTIONS, NO_PREVIOUS_ACTION};
 use super::tokens::Tokenizer;
@@ -189,12 +190,12 @@ impl Member {
 
     /// The action logits of one decision on `rgb`; reads z_{t−1} from the cache (z_0 at every decision for a
     /// model without Pilot feedback) and writes z_t into it.
-    fn logits(&mut self, rgb: &[u8]) -> LatentPilotResult<Tensor> {
+    fn logits(&mut self, rgb: &[u8], depth: Option<&[u8]>) -> LatentPilotResult<Tensor> {
         let tokens = self.tokens.as_ref().ok_or_else(|| {
             LatentPilotError::Input("decision before the episode started (no instruction)".into())
         })?;
         let net = &self.model.net;
-        let frames = net.frames_tensor(rgb, 1)?;
+        let frames = net.frames_tensor(rgb, depth, 1)?;
         let visual = net.encode(&frames)?;
         // The cache is written once per decision, so its count is the decisions already taken.
         let past = Past::new(
@@ -227,13 +228,14 @@ impl LatentPilotPolicy {
     /// A policy on `model`; call [`Policy::reset`] before the first decision.
     pub fn new(model: Arc<LatentPilotModel>) -> LatentPilotPolicy {
         let camera = model.camera();
+        let depth = model.net.config().depth;
         LatentPilotPolicy {
             lead: Member::new(model),
             rest: Vec::new(),
             sensors: SensorRequest {
                 camera,
                 rgb: true,
-                depth: false,
+                depth,
             },
         }
     }
@@ -248,6 +250,7 @@ impl LatentPilotPolicy {
         })?;
         let mut policy = LatentPilotPolicy::new(lead);
         policy.rest = models.map(Member::new).collect();
+        policy.sensors.depth |= policy.rest.iter().any(|m| m.model.net.config().depth);
         Ok(policy)
     }
 
@@ -263,14 +266,24 @@ impl LatentPilotPolicy {
     /// One decision on the current frame alone (`rgb`: image_size² × 3 bytes): each member reads z_{t−1} from its
     /// cache and writes z_t into it; returns the most likely action (of the mean probability for an ensemble).
     pub fn decide(&mut self, rgb: &[u8]) -> LatentPilotResult<DiscreteAction> {
-        let lead = self.lead.logits(rgb)?;
+        self.decide_with_depth(rgb, None)
+    }
+
+    /// [`LatentPilotPolicy::decide`] with the frame's depth codes (image_size² bytes, [`super::depth_code`]),
+    /// which a model trained with depth needs and one without ignores.
+    pub fn decide_with_depth(
+        &mut self,
+        rgb: &[u8],
+        depth: Option<&[u8]>,
+    ) -> LatentPilotResult<DiscreteAction> {
+        let lead = self.lead.logits(rgb, depth)?;
         let scores = if self.rest.is_empty() {
             lead
         } else {
             // Probabilities, not logits: members' logits have their own scales.
             let mut sum = candle_nn::ops::softmax(&lead, D::Minus1)?;
             for member in &mut self.rest {
-                sum = (sum + candle_nn::ops::softmax(&member.logits(rgb)?, D::Minus1)?)?;
+                sum = (sum + candle_nn::ops::softmax(&member.logits(rgb, depth)?, D::Minus1)?)?;
             }
             sum
         };
@@ -325,7 +338,10 @@ impl Policy for LatentPilotPolicy {
                 frame.intrinsics.width, frame.intrinsics.height
             ))));
         }
-        Ok(vec![self.decide(&frame.rgb).map_err(failed)?])
+        let depth = self.sensors.depth.then(|| depth_codes(&frame.depth_m));
+        Ok(vec![self
+            .decide_with_depth(&frame.rgb, depth.as_deref())
+            .map_err(failed)?])
     }
 }
 
@@ -381,7 +397,7 @@ mod tests {
             )
             .expect("tokens");
         let visual = net
-            .encode(&net.frames_tensor(frame, 1).expect("f"))
+            .encode(&net.frames_tensor(frame, None, 1).expect("f"))
             .expect("enc");
         (tokens, visual)
     }
@@ -576,7 +592,7 @@ mod tests {
         for frame in frames(24, 8) {
             let per_member: Vec<Vec<f32>> = by_hand
                 .iter_mut()
-                .map(|m| probabilities(&m.logits(&frame).expect("logits")))
+                .map(|m| probabilities(&m.logits(&frame, None).expect("logits")))
                 .collect();
             let mean: Vec<f32> = (0..ACTIONS.len())
                 .map(|a| per_member.iter().map(|p| p[a]).sum::<f32>() / 3.0)
@@ -644,6 +660,42 @@ mod tests {
             "{message}"
         );
         assert!(LatentPilotFactory::ensemble(Vec::new()).is_err());
+    }
+
+    #[test]
+    fn a_depth_model_asks_for_depth_and_reads_it() {
+        let config = ModelConfig {
+            image_size: 32,
+            d_model: 32,
+            conv_channels: [8, 8, 16],
+            max_instruction_tokens: 10,
+            depth: true,
+            ..ModelConfig::with_vocab(vocabulary(&["go past the sofa and stop by the bed"]))
+        };
+        let net = LatentPilotNet::new(config, 5).expect("net");
+        let reads_depth = Arc::new(LatentPilotModel::from_net(net, "depth"));
+        let mut policy = LatentPilotPolicy::new(Arc::clone(&reads_depth));
+        assert!(policy.sensors().is_some_and(|s| s.depth && s.rgb));
+        // An ensemble asks for depth when any member reads it.
+        let mixed = LatentPilotPolicy::ensemble(vec![model_with_feedback(1, true), reads_depth])
+            .expect("ensemble");
+        assert!(mixed.sensors().is_some_and(|s| s.depth));
+        assert!(!LatentPilotPolicy::new(model(1))
+            .sensors()
+            .is_some_and(|s| s.depth));
+        let frame = &frames(1, 3)[0];
+        policy.start("go past the sofa").expect("start");
+        let message = policy.decide(frame).expect_err("no depth").to_string();
+        assert!(message.contains("depth"), "{message}");
+        // Two depth images give two Pilot Tokens: the depth is read.
+        let z = |policy: &mut LatentPilotPolicy, code: u8| {
+            policy.start("go past the sofa").expect("start");
+            policy
+                .decide_with_depth(frame, Some(&[code; 32 * 32]))
+                .expect("decide");
+            values(policy.cache().read())
+        };
+        assert_ne!(z(&mut policy, 10), z(&mut policy, 200));
     }
 
     #[test]
