@@ -36,24 +36,59 @@ fn dataset() -> &'static Path {
     static DATA: OnceLock<PathBuf> = OnceLock::new();
     DATA.get_or_init(|| {
         let out = scratch("data").join("train");
-        let episodes = common::demo_episodes();
-        let output = gaitgap(&[
-            "dataset",
-            "collect",
-            "--episodes",
-            episodes.to_str().expect("utf-8"),
-            "--out",
-            out.to_str().expect("utf-8"),
-            "--limit",
-            "2",
-            "--image-size",
-            "32",
-            "--workers",
-            "1",
-        ]);
-        assert!(output.status.success(), "{}", text(&output));
+        collect(&out, "2", &[]);
         out
     })
+}
+
+/// Records the first `limit` demo episodes at 32 px into `out`, with `extra` arguments.
+fn collect(out: &Path, limit: &str, extra: &[&str]) {
+    let episodes = common::demo_episodes();
+    let mut args = vec![
+        "dataset",
+        "collect",
+        "--episodes",
+        episodes.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--limit",
+        limit,
+        "--image-size",
+        "32",
+        "--workers",
+        "1",
+    ];
+    args.extend(extra);
+    let output = gaitgap(&args);
+    assert!(output.status.success(), "{}", text(&output));
+}
+
+/// `gaitgap eval` of the first demo episode in flash with `models` (one `--model` each), at most `max_actions`.
+fn eval_flash(models: &[&Path], out: &Path, max_actions: &str) -> std::process::Output {
+    let episodes = common::demo_episodes();
+    let mut args = vec![
+        "eval",
+        "--robot",
+        "h1",
+        "--exec",
+        "flash",
+        "--policy",
+        "latentpilot",
+        "--episodes",
+        episodes.to_str().expect("utf-8"),
+        "--limit",
+        "1",
+        "--max-actions",
+        max_actions,
+        "--workers",
+        "1",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ];
+    for model in models {
+        args.extend(["--model", model.to_str().expect("utf-8")]);
+    }
+    gaitgap(&args)
 }
 
 fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
@@ -141,28 +176,7 @@ fn recorded_decisions_match_the_oracle_run_and_a_smoke_model_trains_and_drives()
 
     // The trained model drives the H1 in flash through `gaitgap eval`; its digest names it in campaign.json.
     let out = dir.join("eval");
-    let episodes_file = common::demo_episodes();
-    let output = gaitgap(&[
-        "eval",
-        "--robot",
-        "h1",
-        "--exec",
-        "flash",
-        "--policy",
-        "latentpilot",
-        "--model",
-        model.to_str().expect("utf-8"),
-        "--episodes",
-        episodes_file.to_str().expect("utf-8"),
-        "--limit",
-        "1",
-        "--max-actions",
-        "60",
-        "--workers",
-        "1",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let output = eval_flash(&[&model], &out, "60");
     assert!(output.status.success(), "{}", text(&output));
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("results"))
@@ -176,27 +190,7 @@ fn recorded_decisions_match_the_oracle_run_and_a_smoke_model_trains_and_drives()
 
     // `--model` twice is an ensemble; two copies of one model agree on every decision, so the episode is the same.
     let twice = dir.join("eval-twice");
-    let mut args = vec![
-        "eval",
-        "--robot",
-        "h1",
-        "--exec",
-        "flash",
-        "--policy",
-        "latentpilot",
-        "--episodes",
-        episodes_file.to_str().expect("utf-8"),
-        "--limit",
-        "1",
-        "--max-actions",
-        "60",
-        "--workers",
-        "1",
-        "--out",
-        twice.to_str().expect("utf-8"),
-    ];
-    args.extend(["--model", model.to_str().expect("utf-8")].repeat(2));
-    let output = gaitgap(&args);
+    let output = eval_flash(&[&model, &model], &twice, "60");
     assert!(output.status.success(), "{}", text(&output));
     let identity = std::fs::read_to_string(twice.join("campaign.json")).expect("campaign.json");
     assert!(identity.contains("ensemble"), "{identity}");
@@ -274,23 +268,7 @@ fn a_depth_model_is_recorded_trained_and_driven_end_to_end() {
 
     let dir = scratch("depth");
     let data = dir.join("data");
-    let episodes = common::demo_episodes();
-    let output = gaitgap(&[
-        "dataset",
-        "collect",
-        "--episodes",
-        episodes.to_str().expect("utf-8"),
-        "--out",
-        data.to_str().expect("utf-8"),
-        "--limit",
-        "1",
-        "--image-size",
-        "32",
-        "--workers",
-        "1",
-        "--depth",
-    ]);
-    assert!(output.status.success(), "{}", text(&output));
+    collect(&data, "1", &["--depth"]);
     let index = std::fs::read_to_string(data.join("dataset.json")).expect("index");
     assert!(index.contains("\"depth\": true"), "{index}");
     let recipe = format!(
@@ -311,27 +289,7 @@ fn a_depth_model_is_recorded_trained_and_driven_end_to_end() {
     assert!(config.contains("\"depth\": true"), "{config}");
     // Driven in flash: the policy asks for depth, and the live frames' depth reaches it.
     let out = dir.join("eval");
-    let output = gaitgap(&[
-        "eval",
-        "--robot",
-        "h1",
-        "--exec",
-        "flash",
-        "--policy",
-        "latentpilot",
-        "--model",
-        model.to_str().expect("utf-8"),
-        "--episodes",
-        episodes.to_str().expect("utf-8"),
-        "--limit",
-        "1",
-        "--max-actions",
-        "30",
-        "--workers",
-        "1",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let output = eval_flash(&[&model], &out, "30");
     assert!(output.status.success(), "{}", text(&output));
     let records = common::job_records(&out);
     assert!(

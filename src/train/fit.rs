@@ -299,7 +299,7 @@ pub fn snapshot(net: &LatentPilotNet) -> Result<Vec<(String, Tensor)>, TrainErro
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::shard::synthetic;
+    use crate::dataset::shard::{synthetic, Dataset};
     use crate::policy::latentpilot::{vocabulary, ModelConfig, Tokenizer};
     use crate::train::adamw::AdamWConfig;
     use crate::train::config::LabelSource;
@@ -317,7 +317,11 @@ mod tests {
     }
 
     fn setup(seed: u64) -> (LatentPilotNet, TrainingSet) {
-        let data = synthetic(3, 9, 32, 5);
+        setup_on(synthetic(3, 9, 32, 5), false, seed)
+    }
+
+    /// A small network (reading depth when `depth`) and the training set of `data` (32 px frames).
+    fn setup_on(data: Dataset, depth: bool, seed: u64) -> (LatentPilotNet, TrainingSet) {
         let texts: Vec<String> = data
             .episodes
             .iter()
@@ -325,6 +329,7 @@ mod tests {
             .collect();
         let config = ModelConfig {
             image_size: 32,
+            depth,
             ..small_config(&texts)
         };
         let tokenizer = Tokenizer::new(&config.vocab, config.max_instruction_tokens);
@@ -384,19 +389,7 @@ mod tests {
         data.depth = (0..data.rows() * 32 * 32)
             .map(|_| rng.below(256) as u8)
             .collect();
-        let texts: Vec<String> = data
-            .episodes
-            .iter()
-            .map(|e| e.instruction.clone())
-            .collect();
-        let config = ModelConfig {
-            image_size: 32,
-            depth: true,
-            ..small_config(&texts)
-        };
-        let tokenizer = Tokenizer::new(&config.vocab, config.max_instruction_tokens);
-        let net = LatentPilotNet::new(config, 3).expect("net");
-        let set = TrainingSet::new(data, &tokenizer, LabelSource::Expert);
+        let (net, set) = setup_on(data, true, 3);
         let window = set.windows(4, None)[0];
         let depth_channel = |mirrored: bool| -> Vec<f32> {
             let w = Window { mirrored, ..window };
@@ -432,7 +425,7 @@ mod tests {
         // Without its depth the batch is refused rather than read as zeros.
         let mut no_depth = set.data.clone();
         no_depth.depth.clear();
-        let blind = TrainingSet::new(no_depth, &tokenizer, LabelSource::Expert);
+        let (_, blind) = setup_on(no_depth, true, 3);
         assert!(blind.batch(&net, &[window], 4.0).is_err());
     }
 
