@@ -305,11 +305,6 @@ impl LatentPilotPolicy {
     pub fn cache(&self) -> &PilotCache {
         &self.lead.cache
     }
-
-    /// The models' count: 1, or the members of an ensemble.
-    pub fn members(&self) -> usize {
-        1 + self.rest.len()
-    }
 }
 
 impl Policy for LatentPilotPolicy {
@@ -580,7 +575,7 @@ mod tests {
     ) {
         let models = vec![model(11), model(12), model(12)];
         let mut ensemble = LatentPilotPolicy::ensemble(models.clone()).expect("ensemble");
-        assert_eq!(ensemble.members(), 3);
+        assert_eq!(ensemble.rest.len(), 2);
         // The same three models by hand: mean of their probabilities, each told the action taken.
         let mut by_hand: Vec<Member> = models.into_iter().map(Member::new).collect();
         let instruction = "go past the sofa and stop by the bed";
