@@ -95,14 +95,14 @@ fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
     write_recipe_with(dir, epochs, eval, "")
 }
 
-/// The smoke recipe with the decision index, an action history and its dropout: a resumed run must repeat the
-/// dropout's coin flips too.
+/// The smoke recipe with the decision index, an action history and its dropout, and shifted frames: a resumed
+/// run must repeat the dropout's coin flips and the shifts too.
 fn write_recipe_with_memory(dir: &Path, epochs: usize) -> PathBuf {
     write_recipe_full(
         dir,
         epochs,
         false,
-        "history_dropout = 0.5\n",
+        "history_dropout = 0.5\nshift = 3\n",
         "step_buckets = 8\naction_history = 3\n",
         "",
     )
@@ -232,6 +232,17 @@ fn bad_model_arguments_are_refused_with_what_to_do() {
     assert!(!output.status.success());
     assert!(
         text(&output).contains("missing.safetensors: No such file"),
+        "{}",
+        text(&output)
+    );
+
+    // A shift of half the frame or more is refused, naming the data's frame size.
+    let shifted = scratch("shift-refused");
+    let recipe = write_recipe_full(&shifted, 1, false, "shift = 40\n", "", "");
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(!output.status.success());
+    assert!(
+        text(&output).contains("`shift`") && text(&output).contains("frames of 32 px"),
         "{}",
         text(&output)
     );

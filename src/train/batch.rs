@@ -6,6 +6,11 @@
 //! TURN_RIGHT swap in its labels and previous actions, and the words "left" and "right" swap in its instruction.
 //! That is the same decision in the mirror image of the house, which is a house too; the ego cameras sit on the
 //! body's mid-plane, so the flipped frame is the frame the mirrored robot would see.
+//!
+//! A window can be **shifted** (training augmentation against a small encoder learning pixel positions by
+//! heart): every frame of the window, and its depth, is read at an offset of a few pixels, the border pixels
+//! repeated where the offset uncovers the image. The labels stay: a camera a few pixels off would take the same
+//! action.
 
 use candle_core::{Device, Tensor};
 
@@ -43,6 +48,9 @@ pub struct Window {
     /// Its decisions' action history beyond the previous action reads "none yet" (training augmentation: a
     /// network that can copy its own recent actions learns to lean on them instead of on the frame).
     pub history_dropped: bool,
+    /// Its frames are read `(dx, dy)` pixels off: the output pixel (x, y) is the frame's (x + dx, y + dy),
+    /// clamped to the image (after mirroring, if mirrored). (0, 0) leaves them as recorded.
+    pub shift: (i32, i32),
 }
 
 /// A window and the stream it belongs to (see [`TrainingSet::stream_batches`]).
@@ -128,6 +136,7 @@ impl TrainingSet {
                         len: window.min(entry.decisions - start),
                         mirrored: false,
                         history_dropped: false,
+                        shift: (0, 0),
                     })
             })
             .collect();
@@ -196,7 +205,8 @@ impl TrainingSet {
         let mut past_actions = Vec::new();
         let mut steps = Vec::new();
         let mut tokens: Vec<u32> = Vec::new();
-        let mut mirrored_frames: Vec<bool> = Vec::new();
+        // How each frame is read: mirrored, and its shift.
+        let mut frame_views: Vec<(bool, (i32, i32))> = Vec::new();
         // The placeholder's index is M, known only at the end: marked here, filled below.
         const PLACEHOLDER: u32 = u32::MAX;
         for w in windows {
@@ -236,7 +246,10 @@ impl TrainingSet {
                     _ => tokens.extend_from_slice(words),
                 }
             }
-            mirrored_frames.extend(std::iter::repeat_n(w.mirrored, frames_end - w.start));
+            frame_views.extend(std::iter::repeat_n(
+                (w.mirrored, w.shift),
+                frames_end - w.start,
+            ));
         }
         let m = frame_rows.len() as u32;
         for s in &mut slot {
@@ -253,23 +266,17 @@ impl TrainingSet {
         } else {
             0
         });
-        for (&row, &mirrored) in frame_rows.iter().zip(&mirrored_frames) {
-            let frame = self.data.frame(row);
-            let codes = if reads_depth {
-                self.data.frame_depth(row)
-            } else {
-                &[]
-            };
-            if mirrored {
-                for line in frame.chunks_exact(width * 3) {
-                    rgb.extend(line.chunks_exact(3).rev().flatten());
-                }
-                for line in codes.chunks_exact(width) {
-                    depth.extend(line.iter().rev());
-                }
-            } else {
-                rgb.extend_from_slice(frame);
-                depth.extend_from_slice(codes);
+        for (&row, &(mirrored, shift)) in frame_rows.iter().zip(&frame_views) {
+            view_into(self.data.frame(row), width, 3, mirrored, shift, &mut rgb);
+            if reads_depth {
+                view_into(
+                    self.data.frame_depth(row),
+                    width,
+                    1,
+                    mirrored,
+                    shift,
+                    &mut depth,
+                );
             }
         }
         let b = own.len();
@@ -289,6 +296,39 @@ impl TrainingSet {
             weights: Tensor::from_vec(weights, b, cpu)?,
             past: Past::new(net.config(), past_actions, &steps)?,
         })
+    }
+}
+
+/// Appends `image` (`width`² pixels of `channels` bytes, rows top to bottom) to `out` as a window reads it:
+/// flipped left to right if `mirrored`, then each output pixel (x, y) taken from (x + dx, y + dy), clamped to the
+/// image.
+fn view_into(
+    image: &[u8],
+    width: usize,
+    channels: usize,
+    mirrored: bool,
+    (dx, dy): (i32, i32),
+    out: &mut Vec<u8>,
+) {
+    let line = width * channels;
+    // A frame of another size is passed on as it is, for the tensor's size check to name.
+    if (!mirrored && (dx, dy) == (0, 0)) || image.len() != width * line {
+        out.extend_from_slice(image);
+        return;
+    }
+    let last = width.saturating_sub(1) as i32;
+    let clamp = |v: i32| v.clamp(0, last) as usize;
+    for y in 0..width as i32 {
+        let source = &image[clamp(y + dy) * line..][..line];
+        for x in 0..width as i32 {
+            let column = clamp(x + dx);
+            let column = if mirrored {
+                last as usize - column
+            } else {
+                column
+            };
+            out.extend_from_slice(&source[column * channels..][..channels]);
+        }
     }
 }
 
@@ -363,6 +403,7 @@ mod tests {
                     len: 3,
                     mirrored: false,
                     history_dropped: false,
+                    shift: (0, 0),
                 },
                 Window {
                     episode: 0,
@@ -370,6 +411,7 @@ mod tests {
                     len: 2,
                     mirrored: false,
                     history_dropped: false,
+                    shift: (0, 0),
                 }
             ]
         );

@@ -190,6 +190,13 @@ pub struct TrainConfig {
     /// previous action) reads "none yet" (default 0). Validation never drops it.
     #[serde(default)]
     pub history_dropout: f64,
+    /// Random shift of the training frames [px] (default 0: off). Each training window's frames are translated
+    /// by an offset drawn uniformly from [−shift, shift] in each axis, the same for all of the window's frames
+    /// (its decisions', the privileged next frame, the Pilot target) and their depth, with the border pixels
+    /// repeated into the uncovered strip. Validation is never shifted. Must be under half the image size. Left
+    /// out of the run's configuration hash at 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub shift: u32,
     /// What the Pilot slot holds in training (default `future`; see [`SlotTraining`]). Left out of the
     /// run's configuration hash at its default, so runs written before the key existed still resume.
     #[serde(default, skip_serializing_if = "SlotTraining::is_future")]
@@ -209,6 +216,9 @@ pub struct TrainConfig {
     pub eval: Option<EvalSpec>,
 }
 
+fn is_zero(value: &u32) -> bool {
+    *value == 0
+}
 fn default_epochs() -> usize {
     4
 }
@@ -333,6 +343,18 @@ mod tests {
         assert_eq!(recurrent.slot, SlotTraining::Recurrent);
         let json = serde_json::to_string(&recurrent).expect("json");
         assert!(json.contains("\"slot\":\"recurrent\""), "{json}");
+    }
+
+    #[test]
+    fn the_shift_key_defaults_to_off_and_stays_out_of_the_run_hash() {
+        let plain = parse(BASE).expect("recipe");
+        assert_eq!(plain.shift, 0);
+        let json = serde_json::to_string(&plain).expect("json");
+        assert!(!json.contains("shift"), "{json}");
+        let shifted = parse(&format!("shift = 4\n{BASE}")).expect("recipe");
+        assert_eq!(shifted.shift, 4);
+        let json = serde_json::to_string(&shifted).expect("json");
+        assert!(json.contains("\"shift\":4"), "{json}");
     }
 
     #[test]

@@ -33,6 +33,8 @@ pub struct FitSettings {
     pub mirror: bool,
     /// Probability that a window's action history beyond the previous action is dropped (see `batch`).
     pub history_dropout: f64,
+    /// Largest random shift of a window's frames [px], 0 for none (see `batch`).
+    pub shift: u32,
     /// What the Pilot slot holds (see [`SlotTraining`]).
     pub slot: SlotTraining,
 }
@@ -156,7 +158,7 @@ pub fn run_epoch(
 
 /// Draws the training augmentations of `batches` from `rng`, after the shuffle (so a run without one keeps its
 /// batch order): the mirror coins, per window, or per episode for a recurrent slot, whose memory crosses
-/// windows; then the history-dropout coins, per window.
+/// windows; then the history-dropout coins, per window; then the shifts, per window.
 fn augment(
     batches: &mut [Vec<StreamWindow>],
     set: &TrainingSet,
@@ -181,6 +183,15 @@ fn augment(
     if settings.history_dropout > 0.0 {
         for w in batches.iter_mut().flatten() {
             w.window.history_dropped = rng.chance(settings.history_dropout);
+        }
+    }
+    if settings.shift > 0 {
+        let span = 2 * settings.shift as usize + 1;
+        let shift = settings.shift as i32;
+        for w in batches.iter_mut().flatten() {
+            let dx = rng.below(span) as i32 - shift;
+            let dy = rng.below(span) as i32 - shift;
+            w.window.shift = (dx, dy);
         }
     }
 }
@@ -348,6 +359,7 @@ mod tests {
             stop_weight: 4.0,
             mirror: false,
             history_dropout: 0.0,
+            shift: 0,
             slot: SlotTraining::Future,
         }
     }
@@ -415,6 +427,39 @@ mod tests {
         for (m, p) in mirrored.chunks_exact(32).zip(plain.chunks_exact(32)) {
             assert!(m.iter().eq(p.iter().rev()));
         }
+        // Shifted, every channel is read at the same offset, the border repeated: depth with the colours.
+        let shifted = |mirrored: bool, shift: (i32, i32)| -> Vec<Vec<f32>> {
+            let w = Window {
+                mirrored,
+                shift,
+                ..window
+            };
+            let batch = set.batch(&net, &[w], 4.0).expect("batch");
+            (0..4)
+                .map(|c| {
+                    batch
+                        .frames
+                        .get(0)
+                        .and_then(|f| f.get(c))
+                        .and_then(|c| c.flatten_all())
+                        .and_then(|c| c.to_vec1())
+                        .expect("channel")
+                })
+                .collect()
+        };
+        for mirrored in [false, true] {
+            let base = shifted(mirrored, (0, 0));
+            let moved = shifted(mirrored, (3, -2));
+            for (b, m) in base.iter().zip(&moved) {
+                for y in 0..32i32 {
+                    for x in 0..32i32 {
+                        let (sx, sy) = ((x + 3).clamp(0, 31), (y - 2).clamp(0, 31));
+                        assert_eq!(m[(y * 32 + x) as usize], b[(sy * 32 + sx) as usize]);
+                    }
+                }
+            }
+            assert_ne!(base, moved);
+        }
         // The encoder's first layer, now of four input channels, gets a gradient like every other parameter.
         let batch = set.batch(&net, &set.windows(4, None), 4.0).expect("batch");
         let grads = losses(&net, &batch, 0.1)
@@ -451,6 +496,7 @@ mod tests {
                     len: 1,
                     mirrored: false,
                     history_dropped: false,
+                    shift: (0, 0),
                 };
                 let batch = set.batch(net, &[one], 4.0).expect("batch");
                 let visual = net.encode(&batch.frames).expect("encode");
@@ -581,6 +627,40 @@ mod tests {
                 "{episode}: {f:?}"
             );
         }
+    }
+
+    #[test]
+    fn shifts_are_drawn_per_window_within_the_bound_and_none_without_one() {
+        let (_, set) = setup_on(synthetic(4, 40, 32, 5), false, 2);
+        let draw = |shift: u32| -> (Vec<(i32, i32)>, u64) {
+            let fit = FitSettings {
+                shift,
+                ..settings()
+            };
+            let mut rng = Rng::from_seed(7);
+            let mut batches = batches(&set, &fit, Some(&mut rng));
+            augment(&mut batches, &set, &fit, &mut rng);
+            let shifts = batches.iter().flatten().map(|w| w.window.shift).collect();
+            (shifts, rng.next_u64())
+        };
+        let (none, after_none) = draw(0);
+        assert!(none.iter().all(|&s| s == (0, 0)));
+        let (some, after_some) = draw(2);
+        assert!(some
+            .iter()
+            .all(|&(dx, dy)| (-2..=2).contains(&dx) && (-2..=2).contains(&dy)));
+        // Every offset of the span is drawn in both axes, and the windows do not share one.
+        for v in -2..=2 {
+            assert!(
+                some.iter().any(|s| s.0 == v) && some.iter().any(|s| s.1 == v),
+                "{v}: {some:?}"
+            );
+        }
+        // Off, the generator is not touched, so a recipe without `shift` keeps its later draws.
+        let mut fresh = Rng::from_seed(7);
+        let _ = batches(&set, &settings(), Some(&mut fresh));
+        assert_eq!(after_none, fresh.next_u64());
+        assert_ne!(after_none, after_some);
     }
 
     #[test]

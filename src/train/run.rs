@@ -197,6 +197,16 @@ fn open_dataset(dir: &Path, config: &TrainConfig) -> Result<Dataset, TrainError>
                 .into(),
         });
     }
+    if 2 * config.shift >= data.image_size {
+        return Err(TrainError::Config {
+            path: dir.to_path_buf(),
+            message: format!(
+                "frames of {} px, and the recipe shifts them by up to {} px (`shift`): keep `shift` under half \
+                 the image size",
+                data.image_size, config.shift
+            ),
+        });
+    }
     Ok(data)
 }
 
@@ -452,6 +462,7 @@ pub fn run(
             stop_weight: config.stop_weight,
             mirror: config.mirror,
             history_dropout: config.history_dropout,
+            shift: config.shift,
             slot: config.slot,
         };
         let mut last: Option<EpochStats> = None;
