@@ -238,14 +238,16 @@ fn bad_model_arguments_are_refused_with_what_to_do() {
 
     // A shift of half the frame or more is refused, naming the data's frame size.
     let shifted = scratch("shift-refused");
-    let recipe = write_recipe_full(&shifted, 1, false, "shift = 40\n", "", "");
-    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
-    assert!(!output.status.success());
-    assert!(
-        text(&output).contains("`shift`") && text(&output).contains("frames of 32 px"),
-        "{}",
-        text(&output)
-    );
+    for shift in ["40", "2147483648"] {
+        let recipe = write_recipe_full(&shifted, 1, false, &format!("shift = {shift}\n"), "", "");
+        let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+        assert!(!output.status.success());
+        assert!(
+            text(&output).contains("`shift`") && text(&output).contains("frames of 32 px"),
+            "{shift}: {}",
+            text(&output)
+        );
+    }
 
     // A recipe naming a folder that holds no dataset says so, and how to make one.
     let recipe = dir.join("recipe.toml");

@@ -197,7 +197,8 @@ fn open_dataset(dir: &Path, config: &TrainConfig) -> Result<Dataset, TrainError>
                 .into(),
         });
     }
-    if 2 * config.shift >= data.image_size {
+    // In u64: twice a hostile u32 would wrap in u32 and pass.
+    if 2 * u64::from(config.shift) >= u64::from(data.image_size) {
         return Err(TrainError::Config {
             path: dir.to_path_buf(),
             message: format!(
