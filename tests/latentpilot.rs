@@ -240,12 +240,10 @@ fn bad_model_arguments_are_refused_with_what_to_do() {
     let shifted = scratch("shift-refused");
     for shift in ["40", "2147483648"] {
         let recipe = write_recipe_full(&shifted, 1, false, &format!("shift = {shift}\n"), "", "");
-        let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
-        assert!(!output.status.success());
+        let message = training_refused(&recipe);
         assert!(
-            text(&output).contains("`shift`") && text(&output).contains("frames of 32 px"),
-            "{shift}: {}",
-            text(&output)
+            message.contains("`shift`") && message.contains("frames of 32 px"),
+            "{shift}: {message}"
         );
     }
 
@@ -256,13 +254,18 @@ fn bad_model_arguments_are_refused_with_what_to_do() {
         format!("train = [\"{}\"]\nout = \"run\"\n", dir.display()),
     )
     .expect("recipe");
-    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
-    assert!(!output.status.success());
+    let message = training_refused(&recipe);
     assert!(
-        text(&output).contains("dataset.json") && text(&output).contains("gaitgap dataset collect"),
-        "{}",
-        text(&output)
+        message.contains("dataset.json") && message.contains("gaitgap dataset collect"),
+        "{message}"
     );
+}
+
+/// What `gaitgap train --config recipe` says when it refuses the recipe (it must fail).
+fn training_refused(recipe: &Path) -> String {
+    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
+    assert!(!output.status.success(), "trained: {}", text(&output));
+    text(&output)
 }
 
 #[test]
@@ -270,13 +273,10 @@ fn a_depth_model_is_recorded_trained_and_driven_end_to_end() {
     // The RGB-only smoke data cannot train a model that reads depth: refused, naming the folder and the fix.
     let refused = scratch("depth-refused");
     let recipe = write_recipe_full(&refused, 1, false, "", "depth = true\n", "");
-    let output = gaitgap(&["train", "--config", recipe.to_str().expect("utf-8")]);
-    assert!(!output.status.success());
+    let message = training_refused(&recipe);
     assert!(
-        text(&output).contains("collect --depth")
-            && text(&output).contains(&*dataset().to_string_lossy()),
-        "{}",
-        text(&output)
+        message.contains("collect --depth") && message.contains(&*dataset().to_string_lossy()),
+        "{message}"
     );
 
     let dir = scratch("depth");

@@ -403,18 +403,28 @@ mod tests {
             .collect();
         let (net, set) = setup_on(data, true, 3);
         let window = set.windows(4, None)[0];
-        let depth_channel = |mirrored: bool| -> Vec<f32> {
-            let w = Window { mirrored, ..window };
+        // The first frame's four channels as the window reads them (mirrored, shifted).
+        let channels = |mirrored: bool, shift: (i32, i32)| -> Vec<Vec<f32>> {
+            let w = Window {
+                mirrored,
+                shift,
+                ..window
+            };
             let batch = set.batch(&net, &[w], 4.0).expect("batch");
             assert_eq!(batch.frames.dims()[1], 4);
-            batch
-                .frames
-                .get(0)
-                .and_then(|f| f.get(3))
-                .and_then(|c| c.flatten_all())
-                .and_then(|c| c.to_vec1())
-                .expect("channel")
+            (0..4)
+                .map(|c| {
+                    batch
+                        .frames
+                        .get(0)
+                        .and_then(|f| f.get(c))
+                        .and_then(|c| c.flatten_all())
+                        .and_then(|c| c.to_vec1())
+                        .expect("channel")
+                })
+                .collect()
         };
+        let depth_channel = |mirrored: bool| channels(mirrored, (0, 0)).swap_remove(3);
         // The window's first frame's fourth channel is its depth codes, scaled as the colours are.
         let row = set.data.episodes[window.episode].first_row + window.start;
         let codes = set.data.frame_depth(row);
@@ -428,28 +438,9 @@ mod tests {
             assert!(m.iter().eq(p.iter().rev()));
         }
         // Shifted, every channel is read at the same offset, the border repeated: depth with the colours.
-        let shifted = |mirrored: bool, shift: (i32, i32)| -> Vec<Vec<f32>> {
-            let w = Window {
-                mirrored,
-                shift,
-                ..window
-            };
-            let batch = set.batch(&net, &[w], 4.0).expect("batch");
-            (0..4)
-                .map(|c| {
-                    batch
-                        .frames
-                        .get(0)
-                        .and_then(|f| f.get(c))
-                        .and_then(|c| c.flatten_all())
-                        .and_then(|c| c.to_vec1())
-                        .expect("channel")
-                })
-                .collect()
-        };
         for mirrored in [false, true] {
-            let base = shifted(mirrored, (0, 0));
-            let moved = shifted(mirrored, (3, -2));
+            let base = channels(mirrored, (0, 0));
+            let moved = channels(mirrored, (3, -2));
             for (b, m) in base.iter().zip(&moved) {
                 for y in 0..32i32 {
                     for x in 0..32i32 {
