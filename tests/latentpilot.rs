@@ -95,14 +95,14 @@ fn write_recipe(dir: &Path, epochs: usize, eval: bool) -> PathBuf {
     write_recipe_with(dir, epochs, eval, "")
 }
 
-/// The smoke recipe with the decision index, an action history and its dropout, and shifted frames: a resumed
-/// run must repeat the dropout's coin flips and the shifts too.
+/// The smoke recipe with the decision index, an action history and its dropout, shifted frames and a cosine
+/// learning rate: a resumed run must repeat the dropout's coin flips, the shifts and the rates too.
 fn write_recipe_with_memory(dir: &Path, epochs: usize) -> PathBuf {
     write_recipe_full(
         dir,
         epochs,
         false,
-        "history_dropout = 0.5\nshift = 3\n",
+        "history_dropout = 0.5\nshift = 3\nlr_decay = \"cosine\"\n",
         "step_buckets = 8\naction_history = 3\n",
         "",
     )

@@ -82,7 +82,12 @@ impl AdamW {
         self.step
     }
 
-    /// Sets the learning rate (PilotLoop fine-tunes at a lower one).
+    /// The learning rate of the next step.
+    pub fn lr(&self) -> f64 {
+        self.config.lr
+    }
+
+    /// Sets the learning rate (PilotLoop fine-tunes at a lower one; a decaying schedule sets it every step).
     pub fn set_lr(&mut self, lr: f64) {
         self.config.lr = lr;
     }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::adamw::AdamWConfig;
 use super::error::TrainError;
+use super::schedule::LrDecay;
 
 /// Which action a decision is trained towards.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -201,6 +202,10 @@ pub struct TrainConfig {
     /// run's configuration hash at its default, so runs written before the key existed still resume.
     #[serde(default, skip_serializing_if = "SlotTraining::is_future")]
     pub slot: SlotTraining,
+    /// How the learning rate moves over each stage's steps (default `constant`; `cosine`: half a cosine from
+    /// the stage's rate to zero, see [`LrDecay`]). Left out of the run's configuration hash at its default.
+    #[serde(default, skip_serializing_if = "LrDecay::is_constant")]
+    pub lr_decay: LrDecay,
     /// Labels of the bootstrap data (default `expert`; identical to `executed` for oracle data).
     #[serde(default = "default_labels")]
     pub labels: LabelSource,
@@ -355,6 +360,22 @@ mod tests {
         assert_eq!(shifted.shift, 4);
         let json = serde_json::to_string(&shifted).expect("json");
         assert!(json.contains("\"shift\":4"), "{json}");
+    }
+
+    #[test]
+    fn the_lr_decay_key_defaults_to_constant_and_stays_out_of_the_run_hash() {
+        let plain = parse(BASE).expect("recipe");
+        assert_eq!(plain.lr_decay, LrDecay::Constant);
+        let json = serde_json::to_string(&plain).expect("json");
+        assert!(!json.contains("lr_decay"), "{json}");
+        let cosine = parse(&format!("lr_decay = \"cosine\"\n{BASE}")).expect("recipe");
+        assert_eq!(cosine.lr_decay, LrDecay::Cosine);
+        let json = serde_json::to_string(&cosine).expect("json");
+        assert!(json.contains("\"lr_decay\":\"cosine\""), "{json}");
+        let typo = parse(&format!("lr_decay = \"cosin\"\n{BASE}"))
+            .expect_err("refused")
+            .to_string();
+        assert!(typo.contains("cosine"), "{typo}");
     }
 
     #[test]

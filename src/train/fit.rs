@@ -9,6 +9,7 @@ use super::batch::{StreamWindow, TrainingSet, Window};
 use super::config::SlotTraining;
 use super::error::TrainError;
 use super::loss::{losses, recurrent_losses, Losses, Recurrent};
+use super::schedule::LrDecay;
 use crate::policy::latentpilot::LatentPilotNet;
 use crate::rng::Rng;
 
@@ -37,6 +38,12 @@ pub struct FitSettings {
     pub shift: u32,
     /// What the Pilot slot holds (see [`SlotTraining`]).
     pub slot: SlotTraining,
+    /// The stage's learning rate (the bootstrap's `optimizer.lr`, a round's `pilotloop.lr`).
+    pub lr: f64,
+    /// How the rate moves over the stage's steps (see [`LrDecay`]).
+    pub lr_decay: LrDecay,
+    /// Epochs of the stage (the length of the decay).
+    pub epochs: usize,
 }
 
 /// Where training is, after each step.
@@ -142,6 +149,13 @@ pub fn run_epoch(
             });
         }
         let grads = l.total.backward()?;
+        if !settings.lr_decay.is_constant() {
+            let rate =
+                settings
+                    .lr_decay
+                    .rate(settings.lr, epoch * count + i, settings.epochs * count);
+            adam.set_lr(rate);
+        }
         adam.step(&grads)?;
         tally.add(&l);
         let done = tally.batches as f64;
@@ -361,6 +375,9 @@ mod tests {
             history_dropout: 0.0,
             shift: 0,
             slot: SlotTraining::Future,
+            lr: 1e-3,
+            lr_decay: LrDecay::Constant,
+            epochs: 1,
         }
     }
 
@@ -591,6 +608,48 @@ mod tests {
             ..recurrent()
         };
         assert_ne!(a, weights(&future));
+    }
+
+    #[test]
+    fn a_cosine_stage_sets_each_steps_rate_and_a_constant_one_never_touches_it() {
+        let steps = batches(&setup(4).1, &settings(), None).len();
+        assert!(steps > 1, "{steps}");
+        // Each run from the same initial weights (the seed's).
+        let train = |fit: &FitSettings, epoch: usize| {
+            let (net, set) = setup(4);
+            let mut adam = AdamW::new(net.params().vars(), AdamWConfig::default()).expect("adam");
+            run_epoch(&net, &mut adam, &set, fit, epoch, &mut |_, _, _, _, _| {}).expect("epoch");
+            let weights: Vec<Vec<f32>> = snapshot(&net)
+                .expect("snapshot")
+                .into_iter()
+                .map(|(_, t)| t.flatten_all().and_then(|t| t.to_vec1::<f32>()).expect("v"))
+                .collect();
+            (adam.lr(), weights)
+        };
+        let cosine = FitSettings {
+            lr: 2e-3,
+            lr_decay: LrDecay::Cosine,
+            epochs: 2,
+            ..settings()
+        };
+        // The second of two epochs ends on the stage's last step, from the stage's own rate.
+        let (last_rate, _) = train(&cosine, 1);
+        assert_eq!(
+            last_rate,
+            LrDecay::Cosine.rate(2e-3, 2 * steps - 1, 2 * steps)
+        );
+        // The first epoch starts at the full rate and falls: its weights differ from the constant rate's.
+        let (first_rate, decayed) = train(&cosine, 0);
+        assert_eq!(first_rate, LrDecay::Cosine.rate(2e-3, steps - 1, 2 * steps));
+        assert!(0.0 < last_rate && last_rate < first_rate && first_rate < 2e-3);
+        let constant = FitSettings {
+            lr: 2e-3,
+            ..settings()
+        };
+        let (kept, plain) = train(&constant, 0);
+        // A constant schedule leaves the optimizer's rate alone (runs before the key train as they did).
+        assert_eq!(kept, AdamWConfig::default().lr);
+        assert_ne!(decayed, plain);
     }
 
     #[test]

@@ -465,6 +465,12 @@ pub fn run(
             history_dropout: config.history_dropout,
             shift: config.shift,
             slot: config.slot,
+            lr: match (stage, &config.pilotloop) {
+                (0, _) | (_, None) => config.optimizer.lr,
+                (_, Some(loop_config)) => loop_config.lr,
+            },
+            lr_decay: config.lr_decay,
+            epochs,
         };
         let mut last: Option<EpochStats> = None;
         for epoch in state.epochs_done..epochs {
