@@ -337,40 +337,43 @@ mod tests {
 
     const BASE: &str = "train = [\"data\"]\nout = \"run\"\n";
 
+    /// The recipe `extra` + BASE and the serialisation its run's configuration hash is taken of.
+    fn hashed(extra: &str) -> (TrainConfig, String) {
+        let config = parse(&format!("{extra}{BASE}")).expect("recipe");
+        let json = serde_json::to_string(&config).expect("json");
+        (config, json)
+    }
+
+    // A run started before one of these keys existed hashed the serialisation without it: at its default the key
+    // must stay out of it, or the run could no longer resume.
+
     #[test]
     fn the_slot_key_defaults_to_the_future_and_stays_out_of_the_run_hash() {
-        let plain = parse(BASE).expect("recipe");
+        let (plain, json) = hashed("");
         assert_eq!(plain.slot, SlotTraining::Future);
-        // A run started before the key existed hashed this serialisation: it must not change.
-        let json = serde_json::to_string(&plain).expect("json");
         assert!(!json.contains("slot"), "{json}");
-        let recurrent = parse(&format!("slot = \"recurrent\"\n{BASE}")).expect("recipe");
+        let (recurrent, json) = hashed("slot = \"recurrent\"\n");
         assert_eq!(recurrent.slot, SlotTraining::Recurrent);
-        let json = serde_json::to_string(&recurrent).expect("json");
         assert!(json.contains("\"slot\":\"recurrent\""), "{json}");
     }
 
     #[test]
     fn the_shift_key_defaults_to_off_and_stays_out_of_the_run_hash() {
-        let plain = parse(BASE).expect("recipe");
+        let (plain, json) = hashed("");
         assert_eq!(plain.shift, 0);
-        let json = serde_json::to_string(&plain).expect("json");
         assert!(!json.contains("shift"), "{json}");
-        let shifted = parse(&format!("shift = 4\n{BASE}")).expect("recipe");
+        let (shifted, json) = hashed("shift = 4\n");
         assert_eq!(shifted.shift, 4);
-        let json = serde_json::to_string(&shifted).expect("json");
         assert!(json.contains("\"shift\":4"), "{json}");
     }
 
     #[test]
     fn the_lr_decay_key_defaults_to_constant_and_stays_out_of_the_run_hash() {
-        let plain = parse(BASE).expect("recipe");
+        let (plain, json) = hashed("");
         assert_eq!(plain.lr_decay, LrDecay::Constant);
-        let json = serde_json::to_string(&plain).expect("json");
         assert!(!json.contains("lr_decay"), "{json}");
-        let cosine = parse(&format!("lr_decay = \"cosine\"\n{BASE}")).expect("recipe");
+        let (cosine, json) = hashed("lr_decay = \"cosine\"\n");
         assert_eq!(cosine.lr_decay, LrDecay::Cosine);
-        let json = serde_json::to_string(&cosine).expect("json");
         assert!(json.contains("\"lr_decay\":\"cosine\""), "{json}");
         let typo = parse(&format!("lr_decay = \"cosin\"\n{BASE}"))
             .expect_err("refused")
