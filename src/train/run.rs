@@ -386,10 +386,10 @@ pub fn run(
         }
         let stage_started = Instant::now();
         let mut rollouts = None;
-        let epochs = match (stage, &config.pilotloop) {
-            (0, _) | (_, None) => config.epochs,
+        // The stage's epochs and learning rate: the bootstrap's, or a round's fine-tuning after its rollouts.
+        let (epochs, stage_lr) = match (stage, &config.pilotloop) {
+            (0, _) | (_, None) => (config.epochs, config.optimizer.lr),
             (_, Some(loop_config)) => {
-                adam.set_lr(loop_config.lr);
                 let data_dir = round_data_dir(out, stage);
                 if !data_dir.join("dataset.json").is_file() {
                     // A rollout cut short left a partial folder: record it again from the start.
@@ -449,9 +449,10 @@ pub fn run(
                     disagreement: own_differs as f64 / rows,
                     sr: 100.0 * successes as f64 / data.episodes.len().max(1) as f64,
                 });
-                loop_config.epochs
+                (loop_config.epochs, loop_config.lr)
             }
         };
+        adam.set_lr(stage_lr);
         let set = stage_data(config, out, stage, &tokenizer)?;
         let fit = FitSettings {
             out: out.clone(),
@@ -465,10 +466,7 @@ pub fn run(
             history_dropout: config.history_dropout,
             shift: config.shift,
             slot: config.slot,
-            lr: match (stage, &config.pilotloop) {
-                (0, _) | (_, None) => config.optimizer.lr,
-                (_, Some(loop_config)) => loop_config.lr,
-            },
+            lr: stage_lr,
             lr_decay: config.lr_decay,
             epochs,
         };
